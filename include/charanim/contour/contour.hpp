@@ -1,0 +1,30 @@
+#pragma once
+// Closed contours traced from masks and resampled at even arc length.
+
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+namespace charanim {
+
+// A closed polyline; point i joins point i+1 and the last joins the first. Points are (x, y).
+using Contour = Eigen::MatrixX2d;
+
+// The outer boundary of the largest connected piece of `mask` ≥ `threshold`, as traced by
+// cv::findContours (pixel centres, no approximation). Empty when the mask is empty.
+Contour trace_outer_contour(const cv::Mat& mask, int threshold = 128);
+
+// Perimeter of a closed contour.
+double perimeter(const Contour& contour);
+
+// Twice the signed area (shoelace); > 0 when the points run clockwise on screen (y down).
+double signed_area2(const Contour& contour);
+
+// `count` points at even arc length along the closed contour, starting at its first point.
+Contour resample_closed(const Contour& contour, int count);
+
+// Circular moving average over 2·radius + 1 points (light smoothing before resampling).
+Contour smooth_closed(const Contour& contour, int radius);
+
+}  // namespace charanim

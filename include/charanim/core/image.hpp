@@ -1,0 +1,37 @@
+#pragma once
+// Image conventions, stated once for the whole library.
+//
+// * Colour pictures are cv::Mat CV_8UC3 in OpenCV's BGR order. Layers that carry coverage are
+//   CV_8UC4 BGRA with straight (not premultiplied) alpha.
+// * Masks and mattes are CV_8UC1, 0 = outside, 255 = inside; values between are soft coverage.
+// * Displacement fields are CV_32FC2 in pixels, channel 0 = dx, channel 1 = dy.
+// * Coordinates: x to the right, y down, origin at the centre of the top-left pixel, so pixel
+//   (c, r) has its centre at (x, y) = (c, r). Geometry uses Eigen::Vector2d (x, y).
+// * Sampling outside the picture uses the replicated border unless a function says otherwise.
+// * No function returns a cv::Mat that shares the caller's buffer unless its name says so.
+
+#include <opencv2/core.hpp>
+
+namespace charanim {
+
+// A picture as read: 8-bit BGR plus an optional alpha (empty when the file has none).
+struct Image {
+  cv::Mat bgr;    // CV_8UC3
+  cv::Mat alpha;  // CV_8UC1 or empty
+
+  bool has_alpha() const { return !alpha.empty(); }
+  cv::Size size() const { return bgr.size(); }
+  int width() const { return bgr.cols; }
+  int height() const { return bgr.rows; }
+};
+
+// BGR + alpha → BGRA (alpha 255 everywhere when `alpha` is empty). Always a new buffer.
+cv::Mat to_bgra(const cv::Mat& bgr, const cv::Mat& alpha);
+
+// Rec. 601 luma in [0, 255] as CV_32F, from BGR or BGRA.
+cv::Mat luminance(const cv::Mat& colour);
+
+// True when every pixel of `alpha` equals `value`.
+bool is_constant(const cv::Mat& alpha, int value);
+
+}  // namespace charanim

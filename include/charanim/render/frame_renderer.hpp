@@ -1,0 +1,41 @@
+#pragma once
+// Frames between two key poses (paper §5, end): frame t warps A forward by t·D_AB and B forward
+// by (1 − t)·D_BA, blends their colours with weights (1 − w, w), and composites the result over
+// the background plate.
+
+#include <opencv2/core.hpp>
+
+#include "charanim/correspond/keypose.hpp"
+#include "charanim/warp/inverse_map.hpp"
+
+namespace charanim {
+
+// The two warped layers of one frame, premultiplied BGRA (CV_8UC4).
+struct WarpedLayers {
+  cv::Mat a;
+  cv::Mat b;
+};
+
+class FrameRenderer {
+ public:
+  // d_ab and d_ba are CV_32FC2 displacement fields on A's and B's pixels; plate is CV_8UC3.
+  FrameRenderer(const KeyPoses& poses, cv::Mat d_ab, cv::Mat d_ba, cv::Mat plate,
+                InverseMapOptions inverse = {});
+
+  // Both layers warped to time t.
+  WarpedLayers warp(double t) const;
+
+  // The frame at time t with blend weight w for B: BGRA, opaque.
+  cv::Mat render(double t, double w) const;
+
+  // Composites blended layers over the plate.
+  cv::Mat composite(const WarpedLayers& layers, double w) const;
+
+ private:
+  cv::Mat a_;  // premultiplied BGRA
+  cv::Mat b_;
+  cv::Mat d_ab_, d_ba_, plate_;
+  InverseMapOptions inverse_;
+};
+
+}  // namespace charanim

@@ -1,0 +1,26 @@
+#pragma once
+// Forward warps rendered by backward sampling. A layer moved by x ↦ x + t·D(x) is drawn by
+// finding, for every output pixel q, the source x with x + t·D(x) = q, then sampling there.
+
+#include <opencv2/core.hpp>
+
+namespace charanim {
+
+struct InverseMapOptions {
+  int lattice_step = 4;   // the inverse is solved on a lattice of this many pixels, then upsampled
+  int iterations = 12;    // fixed-point iterations x ← q − t·D(x)
+};
+
+// Absolute source positions (CV_32FC2, x then y) for the forward warp by t·D, D CV_32FC2.
+// Solves x = q − t·D(x) by fixed-point iteration (it contracts while t·‖∇D‖ < 1, which holds for
+// fold-free fields) on a coarse lattice and interpolates bilinearly to full size.
+cv::Mat inverse_warp_map(const cv::Mat& displacement, double t, const InverseMapOptions& options = {});
+
+// Samples `layer` (any type) at `map` (from inverse_warp_map) with bilinear interpolation,
+// transparent/zero outside. Uses fixed-point maps (cv::convertMaps to CV_16SC2).
+cv::Mat remap_layer(const cv::Mat& layer, const cv::Mat& map);
+
+// Samples a CV_32FC2 field bilinearly at (x, y), replicating the border.
+cv::Vec2f sample_field(const cv::Mat& field, float x, float y);
+
+}  // namespace charanim

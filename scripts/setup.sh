@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Installs every Debian package charanim's build, tests and benchmarks need (idempotent: only
+# what is missing), then configures and builds in Release into build/.
+# Usage: scripts/setup.sh [--no-build]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+packages=(
+  build-essential cmake ninja-build pkg-config
+  libopencv-dev libopencv-contrib-dev opencv-data
+  libeigen3-dev libceres-dev
+  libcli11-dev nlohmann-json3-dev
+  libgif-dev libimagequant-dev libwebp-dev zlib1g-dev
+  libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
+  libgtest-dev libgmock-dev libbenchmark-dev
+  imagemagick
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+if ((${#missing[@]})); then
+  echo "setup: installing ${missing[*]}" >&2
+  sudo_cmd=()
+  if [ "$(id -u)" -ne 0 ]; then sudo_cmd=(sudo); fi
+  "${sudo_cmd[@]}" apt-get update
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
+else
+  echo "setup: all Debian packages present" >&2
+fi
+
+if [ "${1:-}" = "--no-build" ]; then exit 0; fi
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
+cmake --build build --parallel "$(nproc)"
+echo "setup: built build/charanim" >&2

@@ -1,0 +1,1 @@
+target_sources(charanim PRIVATE keypose.cpp silhouette_match.cpp)

@@ -1,0 +1,162 @@
+#include "charanim/pipeline/animate.hpp"
+
+#include <chrono>
+#include <filesystem>
+
+#include "charanim/core/error.hpp"
+#include "charanim/core/options.hpp"
+#include "charanim/correspond/keypose.hpp"
+#include "charanim/io/atomic_file.hpp"
+#include "charanim/render/frame_renderer.hpp"
+#include "charanim/render/quality.hpp"
+#include "charanim/version.hpp"
+
+namespace charanim {
+namespace fs = std::filesystem;
+
+std::optional<std::string> AnimateOptions::validate() const {
+  return first_problem({read.validate(), extract.validate(), correspond.validate(),
+                        fit.validate(), schedule.validate(), writer.validate(),
+                        check_range("lattice_step", inverse.lattice_step, 1, 64),
+                        check_range("inverse iterations", inverse.iterations, 1, 200)});
+}
+
+namespace {
+
+class Stopwatch {
+ public:
+  double lap_ms() {
+    const auto now = std::chrono::steady_clock::now();
+    const double ms = std::chrono::duration<double, std::milli>(now - last_).count();
+    last_ = now;
+    return ms;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+FitReport fit_report(const FitSummary& s) {
+  return FitReport{s.method, s.kernels, s.rms_px, s.converged, s.iterations};
+}
+
+}  // namespace
+
+AnimateReport animate_file(const fs::path& input, const fs::path& output,
+                           const AnimateOptions& options, Progress& progress) {
+  ensure_valid(options);
+  ensure_not_same_file(input, output);
+  const OutputFormat format = options.format ? *options.format : format_from_path(output);
+
+  AnimateReport report;
+  report.version = kVersion;
+  report.input_path = input.string();
+  Stopwatch total, lap;
+
+  const Image image = read_image(input, options.read);
+  report.width = image.width();
+  report.height = image.height();
+
+  Matte matte;
+  {
+    ProgressStage stage(progress, "extract", 0);
+    ExtractOptions extract = options.extract;
+    extract.seed = options.seed;
+    matte = extract_character(image, extract);
+  }
+  report.extraction_source = matte.source;
+  report.box[0] = matte.box.x;
+  report.box[1] = matte.box.y;
+  report.box[2] = matte.box.width;
+  report.box[3] = matte.box.height;
+  report.timings_ms.extract = lap.lap_ms();
+
+  KeyPoses poses;
+  Anchors anchors;
+  {
+    ProgressStage stage(progress, "correspond", 0);
+    poses = make_mirror_poses(image, matte, matte.box);
+    anchors = match_silhouettes(poses, options.correspond);
+  }
+  report.anchors = static_cast<int>(anchors.size());
+  report.timings_ms.correspond = lap.lap_ms();
+
+  cv::Mat d_ab, d_ba;
+  {
+    ProgressStage stage(progress, "fit", 2);
+    FitSummary forward, backward;
+    const ErbfField ab = fit_erbf(anchors, options.fit, &forward);
+    stage.step(1);
+    const ErbfField ba = fit_erbf(anchors.reversed(), options.fit, &backward);
+    stage.step(2);
+    report.fit_forward = fit_report(forward);
+    report.fit_backward = fit_report(backward);
+    d_ab = ab.displacement_on_grid(image.size());
+    d_ba = ba.displacement_on_grid(image.size());
+  }
+  report.timings_ms.fit = lap.lap_ms();
+
+  const cv::Mat plate = inpaint_background(image.bgr, matte.alpha, options.background);
+  const FrameRenderer renderer(poses, d_ab, d_ba, plate, options.inverse);
+  const std::vector<double> times = pingpong_times(options.schedule.frames);
+
+  // Quality figures (METRICS.md): fold-over of both fields at the rendered times, ghosting of
+  // the two warped layers at t = ½ against a plain cross-dissolve of the unwarped poses.
+  {
+    std::vector<double> back_times;
+    for (double t : times) back_times.push_back(1 - t);
+    const double fold_ab = foldover_fraction(d_ab, poses.a.alpha > 0, times);
+    const double fold_ba = foldover_fraction(d_ba, poses.b.alpha > 0, back_times);
+    report.foldover_fraction = std::max(fold_ab, fold_ba);
+    const WarpedLayers mid = renderer.warp(0.5);
+    const WarpedLayers ends{renderer.warp(0.0).a, renderer.warp(1.0).b};
+    const double g = layer_ghosting(mid.a, mid.b);
+    const double c = layer_ghosting(ends.a, ends.b);
+    if (g >= 0) report.ghosting_mid = g;
+    if (c >= 0) report.crossdissolve_ghosting_mid = c;
+  }
+
+  AnimationSpec spec;
+  spec.size = image.size();
+  spec.fps = options.schedule.fps;
+  spec.loop_count = 0;
+  spec.transparent = false;
+  std::unique_ptr<AnimationWriter> writer = open_animation_writer(output, format, spec, options.writer);
+  double render_ms = 0, encode_ms = 0;
+  std::vector<double> differences;
+  cv::Mat previous;
+  {
+    ProgressStage stage(progress, "render", options.schedule.frames);
+    Stopwatch frame_clock;
+    for (std::size_t i = 0; i < times.size(); ++i) {
+      const double t = times[i];
+      cv::Mat frame = renderer.render(t, t);
+      render_ms += frame_clock.lap_ms();
+      writer->push(frame);
+      encode_ms += frame_clock.lap_ms();
+      if (!previous.empty()) differences.push_back(mean_abs_difference(previous, frame));
+      previous = std::move(frame);
+      frame_clock.lap_ms();
+      stage.step(static_cast<int>(i + 1));
+    }
+    Stopwatch finish_clock;
+    writer->finish();
+    encode_ms += finish_clock.lap_ms();
+  }
+  report.temporal_jump = temporal_jump(differences);
+  report.timings_ms.render = render_ms;
+  report.timings_ms.encode = encode_ms;
+  report.frames = options.schedule.frames;
+  report.fps = options.schedule.fps;
+  report.output_path = output.string();
+  report.output_format = to_string(format);
+  for (const fs::path& p : writer->outputs()) {
+    std::error_code ec;
+    const auto bytes = fs::file_size(p, ec);
+    if (!ec) report.output_bytes += static_cast<long long>(bytes);
+  }
+  report.timings_ms.total = total.lap_ms();
+  return report;
+}
+
+}  // namespace charanim

@@ -1,0 +1,1 @@
+target_sources(charanim PRIVATE background.cpp frame_renderer.cpp quality.cpp)

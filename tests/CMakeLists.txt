@@ -1,0 +1,33 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# The bundled example picture, derived from ImageMagick's built-in `wizard:` image.
+find_program(CHARANIM_CONVERT convert)
+set(CHARANIM_EXAMPLE ${PROJECT_BINARY_DIR}/example/wizard.png)
+if(CHARANIM_CONVERT)
+  add_custom_command(OUTPUT ${CHARANIM_EXAMPLE}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/example
+    COMMAND ${CHARANIM_CONVERT} wizard: -strip PNG24:${CHARANIM_EXAMPLE}
+    COMMENT "Deriving the example picture from ImageMagick's wizard:")
+  add_custom_target(charanim_example ALL DEPENDS ${CHARANIM_EXAMPLE})
+endif()
+
+add_executable(charanim_tests)
+target_sources(charanim_tests PRIVATE support/test_support.cpp)
+foreach(stage core io extract contour correspond regression warp render pipeline)
+  add_subdirectory(unit/${stage})
+endforeach()
+add_subdirectory(e2e)
+target_include_directories(charanim_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(charanim_tests PRIVATE charanim::charanim GTest::gtest GTest::gtest_main
+                      nlohmann_json::nlohmann_json
+                      opencv_imgcodecs GIF::GIF)
+target_compile_definitions(charanim_tests PRIVATE
+  CHARANIM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+  CHARANIM_EXAMPLE_PICTURE="${CHARANIM_EXAMPLE}"
+  CHARANIM_CLI_PATH="$<TARGET_FILE:charanim_cli>")
+add_dependencies(charanim_tests charanim_cli)
+if(TARGET charanim_example)
+  add_dependencies(charanim_tests charanim_example)
+endif()
+gtest_discover_tests(charanim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,0 +1,163 @@
+// The command-line contract: exit codes, one-line errors, no partial output, determinism, and
+// one end-to-end run of the bundled example.
+
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "support/test_support.hpp"
+#include "unit/io/gif_test_support.hpp"
+
+namespace charanim {
+namespace {
+namespace fs = std::filesystem;
+using test::run_cli;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void write_text(const fs::path& p, const std::string& s) { std::ofstream(p, std::ios::binary) << s; }
+
+TEST(Cli, HelpListsEveryOptionWithItsDefault) {
+  const auto top = run_cli({"--help"});
+  EXPECT_EQ(top.exit_code, 0);
+  EXPECT_NE(top.out.find("animate"), std::string::npos);
+  EXPECT_NE(top.out.find("Exit codes"), std::string::npos);
+  const auto sub = run_cli({"animate", "--help"});
+  EXPECT_EQ(sub.exit_code, 0);
+  for (const char* s : {"--output", "--frames", "--fps", "--kernels", "--seed", "--max-pixels",
+                        "--report", "--format", "--quiet"}) {
+    EXPECT_NE(sub.out.find(s), std::string::npos) << s;
+  }
+  EXPECT_NE(sub.out.find("=24"), std::string::npos) << "frames default shown";
+  EXPECT_NE(sub.out.find("=12"), std::string::npos) << "fps default shown";
+}
+
+TEST(Cli, UnknownOptionAndBadValueExit2WithOneLine) {
+  test::ScratchDir dir;
+  const auto unknown = run_cli({"animate", "in.png", "-o", (dir / "o.gif").string(), "--bogus"});
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_EQ(test::count_lines(unknown.err), 1) << unknown.err;
+  const auto bad = run_cli({"animate", "in.png", "-o", (dir / "o.gif").string(), "--frames", "0"});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(test::count_lines(bad.err), 1) << bad.err;
+  const auto nan = run_cli({"animate", "in.png", "-o", (dir / "o.gif").string(), "--fps", "nan"});
+  EXPECT_EQ(nan.exit_code, 2);
+  EXPECT_EQ(test::count_lines(nan.err), 1) << nan.err;
+  const auto none = run_cli({});
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_TRUE(dir.files().empty());
+}
+
+struct BadInput {
+  std::string name;
+  std::string bytes;
+};
+
+TEST(Cli, BadInputsExit3NamingTheFileAndLeaveNoOutput) {
+  test::ScratchDir dir;
+  cv::Mat m(64, 64, CV_8UC3);
+  cv::randu(m, 0, 255);
+  std::vector<std::uint8_t> png;
+  cv::imencode(".png", m, png);
+  const std::string truncated(png.begin(), png.begin() + static_cast<long>(png.size() / 2));
+  std::string bomb = {'\x89', 'P', 'N', 'G', '\r', '\n', '\x1a', '\n', 0, 0, 0, 13, 'I', 'H', 'D', 'R',
+                      0, 1, (char)0x86, (char)0xA0, 0, 1, (char)0x86, (char)0xA0, 8, 6, 0, 0, 0, 0, 0, 0, 0};
+  const std::vector<BadInput> inputs = {
+      {"empty.png", ""}, {"text.png", "hello, not a picture\n"}, {"truncated.png", truncated},
+      {"bomb.png", bomb}};
+  for (const BadInput& in : inputs) write_text(dir / in.name, in.bytes);
+  fs::create_directory(dir / "out");
+  for (const std::string name : {"missing.png", "empty.png", "text.png", "truncated.png", "bomb.png"}) {
+    const fs::path input = dir / name;
+    const auto r = run_cli({"animate", input.string(), "-o", (dir / "out" / "o.gif").string(), "-q"});
+    EXPECT_EQ(r.exit_code, 3) << name << ": " << r.err;
+    EXPECT_EQ(test::count_lines(r.err), 1) << name << ": " << r.err;
+    EXPECT_NE(r.err.find(input.string()), std::string::npos) << name << ": " << r.err;
+    EXPECT_TRUE(fs::is_empty(dir / "out")) << name;
+  }
+}
+
+TEST(Cli, OutputEqualToInputExits2AndKeepsTheInput) {
+  test::ScratchDir dir;
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  const fs::path in = dir / "in.png";
+  ASSERT_TRUE(cv::imwrite(in.string(), c.bgr));
+  const std::string before = slurp(in);
+  const auto r = run_cli({"animate", in.string(), "-o", in.string(), "-q"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(test::count_lines(r.err), 1) << r.err;
+  EXPECT_EQ(slurp(in), before);
+}
+
+TEST(Cli, UniformPictureExits4) {
+  test::ScratchDir dir;
+  ASSERT_TRUE(cv::imwrite((dir / "flat.png").string(), cv::Mat(80, 80, CV_8UC3, cv::Scalar(9, 99, 199))));
+  const auto r = run_cli({"animate", (dir / "flat.png").string(), "-o", (dir / "o.gif").string(), "-q"});
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_EQ(test::count_lines(r.err), 1) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "o.gif"));
+}
+
+TEST(Cli, MissingOutputFolderExits3) {
+  test::ScratchDir dir;
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  ASSERT_TRUE(cv::imwrite((dir / "in.png").string(), c.bgr));
+  const auto r = run_cli({"animate", (dir / "in.png").string(), "-o", (dir / "no" / "o.gif").string(), "-q"});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_EQ(test::count_lines(r.err), 1) << r.err;
+}
+
+TEST(Example, AnimatesToALoopingGifTwiceByteIdentical) {
+  const auto example = test::example_picture();
+  if (!example) GTEST_SKIP() << "example picture not built (ImageMagick's convert missing)";
+  test::ScratchDir dir;
+  const auto r1 = run_cli({"animate", example->string(), "-o", (dir / "a.gif").string(), "--report",
+                           (dir / "a.json").string(), "-q"});
+  ASSERT_EQ(r1.exit_code, 0) << r1.err;
+  EXPECT_TRUE(r1.err.empty()) << "quiet run prints nothing: " << r1.err;
+  const auto r2 = run_cli({"animate", example->string(), "-o", (dir / "b.gif").string(), "-q"});
+  ASSERT_EQ(r2.exit_code, 0) << r2.err;
+  EXPECT_EQ(slurp(dir / "a.gif"), slurp(dir / "b.gif")) << "same input and options, same bytes";
+
+  const test::DecodedGif gif = test::decode_gif(dir / "a.gif");
+  ASSERT_TRUE(gif.ok);
+  EXPECT_GE(gif.frames, 24);
+  EXPECT_EQ(gif.width, 480);
+  EXPECT_EQ(gif.height, 640);
+  EXPECT_EQ(gif.loop_count, 0);
+
+  const nlohmann::json report = nlohmann::json::parse(slurp(dir / "a.json"));
+  EXPECT_EQ(report["input"]["width"], 480);
+  EXPECT_EQ(report["frames"], 24);
+  for (const char* k : {"extract", "correspond", "fit", "detail", "render", "encode", "total"}) {
+    EXPECT_TRUE(report["timings_ms"].contains(k)) << k;
+  }
+  EXPECT_TRUE(report["timings_ms"]["detail"].is_null()) << "no detail stage yet: null, not invented";
+  EXPECT_EQ(report["fit"]["kernels"], 18);
+  EXPECT_TRUE(report["quality"]["foldover_fraction"].is_number());
+  EXPECT_TRUE(report["quality"]["ghosting_mid"].is_number());
+  EXPECT_GT(report["output"]["bytes"].get<long long>(), 1000);
+}
+
+TEST(RealData, PortraitsAnimateToPngFrames) {
+  CHARANIM_REQUIRE_SHARED_DATA(data);
+  test::ScratchDir dir;
+  const fs::path mona = data / "portraits" / "painting_mona-lisa.jpg";
+  const auto r = run_cli({"animate", mona.string(), "-o", (dir / "m.png").string(), "--frames", "4", "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(dir.files().size(), 4u);
+  const cv::Mat first = cv::imread((dir / "m-000.png").string());
+  const cv::Mat source = cv::imread(mona.string());
+  EXPECT_EQ(first.size(), source.size());
+}
+
+}  // namespace
+}  // namespace charanim

@@ -1,0 +1,43 @@
+#include "charanim/contour/contour.hpp"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+namespace charanim {
+namespace {
+
+TEST(Contour, TracesTheLargestPiece) {
+  cv::Mat m = cv::Mat::zeros(100, 100, CV_8UC1);
+  cv::circle(m, {50, 50}, 30, 255, cv::FILLED);
+  cv::circle(m, {5, 5}, 2, 255, cv::FILLED);
+  const Contour c = trace_outer_contour(m);
+  ASSERT_GT(c.rows(), 50);
+  for (Eigen::Index i = 0; i < c.rows(); ++i) {
+    EXPECT_NEAR((c.row(i) - Eigen::RowVector2d(50, 50)).norm(), 30, 1.5);
+  }
+  EXPECT_NEAR(perimeter(c), 2 * M_PI * 30, 0.1 * 2 * M_PI * 30);
+}
+
+TEST(Contour, ResamplesAtEvenArcLength) {
+  Contour square(4, 2);
+  square << 0, 0, 10, 0, 10, 10, 0, 10;
+  const Contour r = resample_closed(square, 40);
+  ASSERT_EQ(r.rows(), 40);
+  for (Eigen::Index i = 0; i < 40; ++i) {
+    EXPECT_NEAR((r.row((i + 1) % 40) - r.row(i)).norm(), 1.0, 1e-9);
+  }
+  EXPECT_TRUE(r.row(0).isApprox(Eigen::RowVector2d(0, 0)));
+  EXPECT_GT(signed_area2(square), 0) << "clockwise on screen (y down) is positive";
+}
+
+TEST(Contour, SmoothingKeepsACircleRound) {
+  Contour circle(100, 2);
+  for (int i = 0; i < 100; ++i) circle.row(i) << std::cos(i * 2 * M_PI / 100) * 20, std::sin(i * 2 * M_PI / 100) * 20;
+  const Contour s = smooth_closed(circle, 2);
+  for (int i = 0; i < 100; ++i) EXPECT_NEAR(s.row(i).norm(), 20, 0.1);
+}
+
+}  // namespace
+}  // namespace charanim

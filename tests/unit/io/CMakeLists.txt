@@ -1,0 +1,1 @@
+target_sources(charanim_tests PRIVATE animation_writer_test.cpp atomic_file_test.cpp image_io_test.cpp)

@@ -1,0 +1,1 @@
+target_sources(charanim_tests PRIVATE inverse_map_test.cpp)
