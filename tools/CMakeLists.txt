@@ -1,0 +1,1 @@
+# Evaluation programs over ../shared/data (C++ tools that link the library).
