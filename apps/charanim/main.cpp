@@ -42,7 +42,8 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, on_signal);
 
   CLI::App app("charanim " + std::string(kVersion) +
-               ": animate the character in a single still picture (no rigging, no model, no GPU)");
+               ": animate the character in a single still picture (no rigging, no model, no GPU)",
+               "charanim");
   app.set_version_flag("--version", std::string(kVersion));
   app.require_subcommand(1);
   app.footer("Run 'charanim SUBCOMMAND --help' for a subcommand's options.\n"

@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Regenerates what README.md shows from the built tool: the frame strip of the bundled example
+# (docs/images/example_strip.png) and the help text between the <!-- help:begin/end --> markers.
+# Usage: scripts/readme_assets.sh   (after scripts/setup.sh)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+build/charanim animate build/example/wizard.png -o "$tmp/f.png" --frames 24 -q
+# Frames 0, 3, 6, 9, 12 of 24: from key pose A to key pose B (the ping-pong's first half).
+convert "$tmp"/f-000.png "$tmp"/f-003.png "$tmp"/f-006.png "$tmp"/f-009.png "$tmp"/f-012.png \
+  -resize 50% +append docs/images/example_strip.png
+
+{
+  echo '<!-- help:begin -->'
+  echo '```text'
+  echo '$ charanim --help'
+  build/charanim --help | sed 's/[[:space:]]*$//'
+  for sub in $(build/charanim --help | awk '/^Subcommands:/{f=1;next} f&&NF{print $1}'); do
+    echo
+    echo "\$ charanim $sub --help"
+    build/charanim "$sub" --help | sed 's/[[:space:]]*$//'
+  done
+  echo '```'
+  echo '<!-- help:end -->'
+} > "$tmp/help.md"
+python3 - "$tmp/help.md" <<'PY'
+import re, sys
+help_text = open(sys.argv[1]).read().rstrip("\n")
+readme = open("README.md").read()
+readme = re.sub(r"<!-- help:begin -->.*?<!-- help:end -->", lambda m: help_text, readme, flags=re.S)
+open("README.md", "w").write(readme)
+PY
+echo "updated docs/images/example_strip.png and README.md's help section"
