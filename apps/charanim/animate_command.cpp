@@ -1,9 +1,44 @@
 #include "animate_command.hpp"
 
+#include <atomic>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
 #include "charanim/io/atomic_file.hpp"
+#include "charanim/core/error.hpp"
+#include "charanim/core/options.hpp"
+#include "charanim/pipeline/config.hpp"
 #include "progress_bar.hpp"
 
 namespace charanim::cli {
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* const kIo = "Input and output";
+const char* const kPose = "Key poses";
+const char* const kFit = "Fit";
+const char* const kRender = "Render";
+const char* const kSchedule = "Animation schedule";
+const char* const kEncode = "Encode";
+const char* const kConfig = "Configuration and batch";
+
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (c == '\n' || c == '\r') c = ' ';
+  return s;
+}
+
+bool names_a_folder(const std::string& output) {
+  std::error_code ec;
+  return !output.empty() && (output.back() == '/' || fs::is_directory(output, ec));
+}
+
+}  // namespace
 
 CLI::App* setup_animate(CLI::App& app, AnimateCli& cli) {
   CLI::App* cmd = app.add_subcommand(
@@ -11,54 +46,260 @@ CLI::App* setup_animate(CLI::App& app, AnimateCli& cli) {
   cmd->footer(
       "Examples:\n"
       "  charanim animate wizard.png -o wizard.gif\n"
-      "  charanim animate photo.jpg -o frames.png --frames 48 --fps 24 --report report.json");
-  cmd->add_option("INPUT", cli.input, "Picture with a character (PNG, JPEG, BMP, TIFF, WebP)")
+      "  charanim animate photo.jpg -o frames.png --frames 48 --fps 24 --report report.json\n"
+      "  charanim animate sprite.png -o sprite.webp --background transparent --easing smooth\n"
+      "  charanim animate photo.jpg -o clip.mp4 --duration 3 --frames 72 --hold 6\n"
+      "  charanim animate hero.png -o hero.png --background transparent --sprite-sheet sheet.png\n"
+      "  charanim animate a.jpg b.png c.jpg -o out/ --format webp -j 2\n"
+      "  charanim animate photo.jpg -o a.gif --save-config run.json   # then:\n"
+      "  charanim animate photo.jpg -o b.gif --config run.json --fps 24");
+
+  // Loaded first: CLI11 applies options in the order they are defined, so every flag given on
+  // the command line overrides the file.
+  cmd->add_option("--config", cli.config,
+                  "Read every option from this JSON file (written by --save-config); flags given "
+                  "on the command line override it")
+      ->check(CLI::ExistingFile)
+      ->each([&cli](const std::string& path) { load_config_file(path, cli.options); })
+      ->group(kConfig);
+  cmd->add_option("--save-config", cli.save_config,
+                  "Write every option used (defaults and the seed included) to this JSON file")
+      ->group(kConfig);
+  cmd->add_option("-j,--jobs", cli.jobs, "Batch mode: inputs animated at the same time")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64))
+      ->group(kConfig);
+
+  cmd->add_option("INPUT", cli.inputs,
+                  "Picture(s) with a character (PNG, JPEG, BMP, TIFF, WebP); several inputs "
+                  "need -o OUTDIR/")
       ->required()
-      ->group("Input and output");
+      ->group(kIo);
   cmd->add_option("-o,--output", cli.output,
-                  "Output file: OUT.gif (animated GIF) or OUT.png (frames OUT-000.png, …)")
-      ->required()
-      ->group("Input and output");
-  cmd->add_option("--format", cli.format, "Output format, overriding the extension: gif|png")
-      ->check(CLI::IsMember({"gif", "png"}))
-      ->group("Input and output");
-  cmd->add_option("--report", cli.report, "Write a JSON report of the run to this file")
-      ->group("Input and output");
+                  "Output: OUT.gif, OUT.webp, OUT.mp4, OUT.png (frames OUT-000.png, …), or a "
+                  "folder OUTDIR/ for one output per input (not needed with --format null)")
+      ->group(kIo);
+  cmd->add_option("--report", cli.report,
+                  "Write a JSON report of the run (timings, fit, quality, output path, format, "
+                  "bytes) to this file; in batch mode an array, one entry per input")
+      ->group(kIo);
   cmd->add_option("--max-pixels", cli.options.read.max_pixels,
                   "Refuse pictures with more pixels than this (checked before decoding)")
       ->capture_default_str()
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 40))
-      ->group("Input and output");
-  cmd->add_option("--kernels", cli.options.fit.kernels,
-                  "Number of Gaussian kernels in each displacement field")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 1000))
-      ->group("Fit");
-  cmd->add_option("--frames", cli.options.schedule.frames,
-                  "Frames in the output, the whole ping-pong loop A→B→A included")
-      ->capture_default_str()
-      ->check(CLI::Range(2, 100000))
-      ->group("Animation");
-  cmd->add_option("--fps", cli.options.schedule.fps, "Frames per second")
-      ->capture_default_str()
-      ->check(CLI::Range(0.1, 120.0))
-      ->group("Animation");
+      ->group(kIo);
+  cmd->add_flag("-q,--quiet", cli.quiet, "No progress bar (there is none without a terminal)")
+      ->group(kIo);
   cmd->add_option("--seed", cli.options.seed, "Seed for every random choice (same seed, same bytes)")
       ->capture_default_str()
-      ->group("Animation");
-  cmd->add_flag("-q,--quiet", cli.quiet, "No progress bar")->group("Input and output");
+      ->group(kIo);
+
+  cli.part_option =
+      cmd->add_option("--part", cli.part,
+                      "Moving part mirrored by key pose B: auto (a detected head, else the whole "
+                      "character), whole, x,y,w,h, or a mask picture (white = part)")
+          ->capture_default_str()
+          ->group(kPose);
+  CLI::Option* second = cmd->add_option("--second-pose", cli.options.second_pose,
+                                        "Second picture of the character in another pose (same "
+                                        "size) instead of the mirror")
+                            ->group(kPose);
+  cmd->add_option("--handles", cli.options.handles,
+                  "Handles JSON [{\"from\":[x,y],\"to\":[x,y]}, …] in the picture's pixels: key "
+                  "pose B is the picture deformed by them")
+      ->excludes(second)
+      ->group(kPose);
+
+  cmd->add_option("--kernels", cli.options.fit.kernels,
+                  "Number of Gaussian kernels in each displacement field (0 = by residual analysis)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000))
+      ->group(kFit);
+
+  cmd->add_option("--background", cli.options.background.plate,
+                  "Plate behind the character: inpaint (the picture with the character filled "
+                  "in), keep (the picture as it is), transparent (alpha in WebP/PNG/GIF), "
+                  "#rrggbb, or a picture's path")
+      ->capture_default_str()
+      ->group(kRender);
+
+  cmd->add_option("--frames", cli.options.schedule.frames,
+                  "Frames in the output, the whole loop and the holds included")
+      ->capture_default_str()
+      ->check(CLI::Range(2, 100000))
+      ->group(kSchedule);
+  cli.fps_option = cmd->add_option("--fps", cli.options.schedule.fps, "Frames per second")
+                       ->capture_default_str()
+                       ->check(CLI::Range(0.1, 120.0))
+                       ->group(kSchedule);
+  cmd->add_option("--duration", cli.options.schedule.duration,
+                  "Seconds for the whole output instead of --fps (fps = frames / duration)")
+      ->check(CLI::Range(0.001, 86400.0))
+      ->excludes(cli.fps_option)
+      ->group(kSchedule);
+  cmd->add_option("--loop", cli.options.schedule.loop,
+                  "pingpong (A→B→A, seamless), forward (A→B, looping) or once (A→B, plays once)")
+      ->transform(CLI::CheckedTransformer(
+          std::map<std::string, LoopMode>{{"pingpong", LoopMode::pingpong},
+                                          {"forward", LoopMode::forward},
+                                          {"once", LoopMode::once}}))
+      ->default_str("pingpong")
+      ->group(kSchedule);
+  cmd->add_option("--easing", cli.options.schedule.easing,
+                  "linear (constant speed) or smooth (eases in and out at each key pose)")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, Easing>{
+          {"linear", Easing::linear}, {"smooth", Easing::smooth}}))
+      ->default_str("linear")
+      ->group(kSchedule);
+  cmd->add_option("--hold", cli.options.schedule.hold,
+                  "Extra frames showing each key pose still (part of --frames)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000))
+      ->group(kSchedule);
+
+  cmd->add_option("--format", cli.format, "Output format, overriding the extension")
+      ->check(CLI::IsMember({"gif", "webp", "mp4", "png", "null"}))
+      ->group(kEncode);
+  cmd->add_option("--quality", cli.options.writer.quality,
+                  "0–100. GIF: libimagequant quality (default 90); WebP: lossy at this quality "
+                  "(default lossless); MP4: CRF 51×(100−Q)/100 (default CRF 18)")
+      ->check(CLI::Range(0, 100))
+      ->group(kEncode);
+  cmd->add_option("--gif-palette", cli.options.writer.gif.palette,
+                  "GIF colours: global (one palette for the file) or per-frame")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, GifPalette>{
+          {"global", GifPalette::global}, {"per-frame", GifPalette::per_frame}}))
+      ->default_str("global")
+      ->group(kEncode);
+  cmd->add_option("--dither", cli.options.writer.gif.dithering,
+                  "GIF Floyd–Steinberg dithering level, 0 (none) to 1 (full)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0))
+      ->group(kEncode);
+  cmd->add_option("--sprite-sheet", cli.options.writer.sprite_sheet,
+                  "Also write the frames as a PNG grid (SHEET.png) and their rectangles "
+                  "(SHEET.json)")
+      ->group(kEncode);
   return cmd;
 }
 
+namespace {
+
+struct Job {
+  fs::path input;
+  fs::path output;
+};
+
+AnimateReport run_one(const AnimateCli& cli, const Job& job, Progress& progress) {
+  return animate_file(job.input, job.output, cli.options, progress);
+}
+
+}  // namespace
+
 int run_animate(AnimateCli& cli) {
   if (!cli.format.empty()) cli.options.format = parse_output_format(cli.format);
-  if (!cli.report.empty()) {
-    ensure_not_same_file(cli.input, cli.report);
-    ensure_not_same_file(cli.output, cli.report);
+  if (cli.fps_option && cli.fps_option->count() > 0) cli.options.schedule.duration = 0;
+  if (cli.part_option && cli.part_option->count() > 0) {
+    cli.options.part = part_from_argument(cli.part, cli.options.read);
+  } else if (cli.config.empty()) {
+    cli.options.part = part_from_argument(cli.part, cli.options.read);
   }
-  ProgressBar progress(!cli.quiet && ProgressBar::stderr_is_terminal());
-  const AnimateReport report = animate_file(cli.input, cli.output, cli.options, progress);
-  if (!cli.report.empty()) write_file_atomic(cli.report, to_json(report));
+  const bool null_output = cli.options.format == OutputFormat::null;
+  if (cli.output.empty() && !null_output) {
+    throw Error(ErrorCode::usage, "animate: -o OUTPUT is required (except with --format null)");
+  }
+  ensure_valid(cli.options);
+
+  // One job per input: the output itself, or OUTDIR/<stem>.<ext> in batch mode.
+  const bool batch = cli.inputs.size() > 1 || names_a_folder(cli.output);
+  std::vector<Job> jobs;
+  if (batch) {
+    const fs::path folder = cli.output;
+    std::error_code ec;
+    if (!folder.empty() && !fs::is_directory(folder, ec)) {
+      if (cli.output.back() != '/') {
+        throw Error(ErrorCode::usage, "several inputs need -o to be a folder (end it with '/')");
+      }
+      fs::create_directories(folder, ec);
+      if (ec) throw Error(ErrorCode::input, "cannot create folder '" + folder.string() + "': " + ec.message());
+    }
+    const std::string ext = extension_of(cli.options.format.value_or(OutputFormat::gif));
+    std::map<fs::path, fs::path> seen;
+    for (const std::string& in : cli.inputs) {
+      const fs::path out = folder / (fs::path(in).stem().string() + ext);
+      if (auto [it, fresh] = seen.emplace(out, in); !fresh) {
+        throw Error(ErrorCode::usage, "inputs '" + it->second.string() + "' and '" + in +
+                                          "' would both write '" + out.string() + "'");
+      }
+      jobs.push_back({in, out});
+    }
+  } else {
+    jobs.push_back({cli.inputs.front(), cli.output});
+  }
+  for (const Job& job : jobs) {
+    for (const std::string& side : {cli.report, cli.save_config}) {
+      if (side.empty()) continue;
+      ensure_not_same_file(job.input, side);
+      if (!job.output.empty()) ensure_not_same_file(job.output, side);
+    }
+  }
+  if (!cli.save_config.empty()) save_config_file(cli.save_config, cli.options);
+
+  const bool show = !cli.quiet && ProgressBar::stderr_is_terminal();
+  if (!batch) {
+    ProgressBar progress(show);
+    const AnimateReport report = run_one(cli, jobs.front(), progress);
+    if (!cli.report.empty()) write_file_atomic(cli.report, to_json(report));
+    return 0;
+  }
+
+  // Batch: a failure on one input is reported in one line and the others still run.
+  std::vector<nlohmann::ordered_json> entries(jobs.size());
+  std::vector<int> codes(jobs.size(), 0);
+  std::atomic<std::size_t> next{0};
+  std::mutex mutex;
+  int done = 0;
+  ProgressBar bar(show);
+  bar.begin_stage("animate", static_cast<int>(jobs.size()));
+  const auto worker = [&] {
+    for (std::size_t i = next++; i < jobs.size(); i = next++) {
+      NullProgress quiet;
+      nlohmann::ordered_json entry;
+      int code = 0;
+      std::string message;
+      try {
+        entry = nlohmann::ordered_json::parse(to_json(run_one(cli, jobs[i], quiet)));
+      } catch (const Error& e) {
+        code = e.exit_code();
+        message = e.what();
+      } catch (const std::exception& e) {
+        code = static_cast<int>(ErrorCode::internal);
+        message = std::string("internal error: ") + e.what();
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      if (code != 0) {
+        entry = {{"input", jobs[i].input.string()}, {"error", one_line(message)}, {"exit_code", code}};
+        bar.message("charanim: " + jobs[i].input.string() + ": " + one_line(message));
+      }
+      entries[i] = std::move(entry);
+      codes[i] = code;
+      bar.step(++done);
+    }
+  };
+  const int threads = std::min<int>(cli.jobs, static_cast<int>(jobs.size()));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  bar.end_stage();
+
+  if (!cli.report.empty()) {
+    nlohmann::ordered_json all = nlohmann::ordered_json::array();
+    for (auto& e : entries) all.push_back(std::move(e));
+    write_file_atomic(cli.report, all.dump(2) + "\n");
+  }
+  for (int c : codes)
+    if (c != 0) return c;  // the first failed input's exit code
   return 0;
 }
 

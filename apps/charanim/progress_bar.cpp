@@ -17,14 +17,23 @@ void ProgressBar::begin_stage(std::string_view name, int total) {
 
 void ProgressBar::step(int done) { draw(done); }
 
+void ProgressBar::message(const std::string& line) {
+  if (enabled_) std::fputs("\r\033[K", stderr);  // clear the bar's line
+  std::fprintf(stderr, "%s\n", line.c_str());
+  if (enabled_ && !stage_.empty()) draw(done_);
+  std::fflush(stderr);
+}
+
 void ProgressBar::end_stage() {
   if (!enabled_) return;
   draw(total_);
   std::fputc('\n', stderr);
   std::fflush(stderr);
+  stage_.clear();
 }
 
 void ProgressBar::draw(int done) {
+  done_ = done;
   if (!enabled_) return;
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();

@@ -3,6 +3,7 @@
 
 #include <chrono>
 #include <string>
+#include <string>
 
 #include "charanim/core/progress.hpp"
 
@@ -15,12 +16,15 @@ class ProgressBar final : public Progress {
   void begin_stage(std::string_view name, int total) override;
   void step(int done) override;
   void end_stage() override;
+  // Prints one line on stderr (always, even when the bar is silent), keeping the bar intact.
+  void message(const std::string& line);
 
   // True when stderr is a terminal.
   static bool stderr_is_terminal();
 
  private:
   void draw(int done);
+  int done_ = 0;
   bool enabled_;
   std::string stage_;
   int total_ = 0;

@@ -16,7 +16,7 @@ namespace fs = std::filesystem;
 
 std::optional<std::string> AnimateOptions::validate() const {
   return first_problem({read.validate(), extract.validate(), correspond.validate(),
-                        fit.validate(), schedule.validate(), writer.validate(),
+                        fit.validate(), schedule.validate(), writer.validate(), background.validate(),
                         check_range("lattice_step", inverse.lattice_step, 1, 64),
                         check_range("inverse iterations", inverse.iterations, 1, 200)});
 }
@@ -47,6 +47,12 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
   ensure_valid(options);
   ensure_not_same_file(input, output);
   const OutputFormat format = options.format ? *options.format : format_from_path(output);
+  const PlateSpec plate_spec = parse_plate(options.background.plate);
+  const bool transparent = plate_spec.kind == PlateKind::transparent;
+  if (transparent && format == OutputFormat::mp4) {
+    throw Error(ErrorCode::usage, "MP4 (H.264) has no alpha channel: use --background with a "
+                                  "colour or a picture, or write .webp or .png for transparency");
+  }
 
   AnimateReport report;
   report.version = kVersion;
@@ -96,9 +102,15 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
   }
   report.timings_ms.fit = lap.lap_ms();
 
-  const cv::Mat plate = inpaint_background(image.bgr, matte.alpha, options.background);
+  cv::Mat plate_picture;
+  if (plate_spec.kind == PlateKind::image) {
+    ensure_not_same_file(plate_spec.path, output);
+    plate_picture = read_image(plate_spec.path, options.read).bgr;
+  }
+  const cv::Mat plate =
+      make_background_plate(image.bgr, matte.alpha, options.background, plate_picture);
   const FrameRenderer renderer(poses, d_ab, d_ba, plate, options.inverse);
-  const std::vector<double> times = pingpong_times(options.schedule.frames);
+  const std::vector<double> times = schedule_times(options.schedule);
 
   // Quality figures (METRICS.md): fold-over of both fields at the rendered times, ghosting of
   // the two warped layers at t = ½ against a plain cross-dissolve of the unwarped poses.
@@ -118,15 +130,20 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
 
   AnimationSpec spec;
   spec.size = image.size();
-  spec.fps = options.schedule.fps;
-  spec.loop_count = 0;
-  spec.transparent = false;
+  spec.fps = options.schedule.effective_fps();
+  spec.loop_count = options.schedule.loop_count();
+  spec.transparent = transparent;
+  spec.frames = static_cast<int>(times.size());
   std::unique_ptr<AnimationWriter> writer = open_animation_writer(output, format, spec, options.writer);
+  if (format == OutputFormat::gif && options.writer.gif.palette == GifPalette::global) {
+    // One palette for the whole GIF: sample both key poses and the half-way frame.
+    for (double t : {0.0, 0.5, 1.0}) writer->add_palette_sample(renderer.render(t, t));
+  }
   double render_ms = 0, encode_ms = 0;
   std::vector<double> differences;
   cv::Mat previous;
   {
-    ProgressStage stage(progress, "render", options.schedule.frames);
+    ProgressStage stage(progress, "render", static_cast<int>(times.size()));
     Stopwatch frame_clock;
     for (std::size_t i = 0; i < times.size(); ++i) {
       const double t = times[i];
@@ -146,8 +163,8 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
   report.temporal_jump = temporal_jump(differences);
   report.timings_ms.render = render_ms;
   report.timings_ms.encode = encode_ms;
-  report.frames = options.schedule.frames;
-  report.fps = options.schedule.fps;
+  report.frames = static_cast<int>(times.size());
+  report.fps = options.schedule.effective_fps();
   report.output_path = output.string();
   report.output_format = to_string(format);
   for (const fs::path& p : writer->outputs()) {

@@ -7,8 +7,77 @@
 #include <opencv2/photo.hpp>
 
 #include "charanim/core/error.hpp"
+#include "charanim/core/options.hpp"
 
 namespace charanim {
+
+std::optional<std::string> BackgroundOptions::validate() const {
+  if (plate.empty()) return std::string("background must not be empty");
+  if (plate[0] == '#') {
+    try {
+      parse_plate(plate);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+  }
+  return first_problem({check_range("background working_size", working_size, 16, 1 << 16),
+                        check_range("background hole_grow", hole_grow, 0.0, 0.5),
+                        check_range("background inpaint_radius", inpaint_radius, 0.5, 100.0)});
+}
+
+PlateSpec parse_plate(const std::string& plate) {
+  PlateSpec spec;
+  if (plate == "inpaint") return spec;
+  if (plate == "keep") {
+    spec.kind = PlateKind::keep;
+    return spec;
+  }
+  if (plate == "transparent") {
+    spec.kind = PlateKind::transparent;
+    return spec;
+  }
+  if (!plate.empty() && plate[0] == '#') {
+    const auto hex = [](char c) -> int {
+      if (c >= '0' && c <= '9') return c - '0';
+      if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+      if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+      return -1;
+    };
+    bool ok = plate.size() == 7;
+    int v[6] = {0, 0, 0, 0, 0, 0};
+    for (int i = 0; ok && i < 6; ++i) ok = (v[i] = hex(plate[static_cast<std::size_t>(i) + 1])) >= 0;
+    if (!ok) {
+      throw Error(ErrorCode::usage, "background colour '" + plate + "' is not of the form #rrggbb");
+    }
+    spec.kind = PlateKind::colour;
+    spec.colour = cv::Scalar(16 * v[4] + v[5], 16 * v[2] + v[3], 16 * v[0] + v[1]);
+    return spec;
+  }
+  spec.kind = PlateKind::image;
+  spec.path = plate;
+  return spec;
+}
+
+cv::Mat make_background_plate(const cv::Mat& bgr, const cv::Mat& alpha,
+                              const BackgroundOptions& options, const cv::Mat& picture) {
+  CHARANIM_ASSERT(bgr.type() == CV_8UC3);
+  const PlateSpec spec = parse_plate(options.plate);
+  switch (spec.kind) {
+    case PlateKind::inpaint: return inpaint_background(bgr, alpha, options);
+    case PlateKind::keep: return bgr.clone();
+    case PlateKind::transparent: return cv::Mat(bgr.size(), CV_8UC4, cv::Scalar::all(0));
+    case PlateKind::colour: return cv::Mat(bgr.size(), CV_8UC3, spec.colour);
+    case PlateKind::image: {
+      CHARANIM_ASSERT(!picture.empty() && picture.type() == CV_8UC3);
+      const bool shrink = picture.cols > bgr.cols || picture.rows > bgr.rows;
+      cv::Mat out;
+      cv::resize(picture, out, bgr.size(), 0, 0, shrink ? cv::INTER_AREA : cv::INTER_LINEAR);
+      return out;
+    }
+  }
+  CHARANIM_ASSERT(false);
+  return {};
+}
 
 cv::Mat inpaint_background(const cv::Mat& bgr, const cv::Mat& alpha, const BackgroundOptions& o) {
   CHARANIM_ASSERT(bgr.type() == CV_8UC3 && alpha.type() == CV_8UC1 && alpha.size() == bgr.size());

@@ -1,6 +1,17 @@
 #pragma once
 // Animated GIF: giflib writes the container (GIF89a, NETSCAPE2.0 loop extension), libimagequant
-// chooses each frame's 256-colour palette and dithers. Frames stream straight into the file.
+// chooses the 255-colour palettes and dithers. Frames stream straight into the file.
+//
+// Opaque animations: the first frame is written whole; every later frame is cropped to the
+// rectangle of pixels whose colour changed since the previous frame, and inside it the pixels
+// that did not change are the transparent index (disposal "do not dispose"), so a still
+// background costs nothing after the first frame. This is what makes a GIF small.
+// Transparent animations (straight alpha): coverage below one half is transparent, the rest
+// opaque; every frame is written whole over a cleared canvas (disposal "restore to background").
+//
+// Palettes: `global` builds one palette from the palette samples (or from the first frame when
+// there are none) and writes it as the global colour table; `per_frame` quantises each frame's
+// rectangle on its own and writes a local colour table.
 
 #include <filesystem>
 #include <memory>
@@ -12,15 +23,18 @@ namespace charanim {
 
 class GifWriter final : public AnimationWriter {
  public:
+  // quality: libimagequant target quality 0–100, −1 = 90.
   GifWriter(const std::filesystem::path& path, const AnimationSpec& spec,
-            const GifOptions& options);
+            const GifOptions& options, int quality = -1);
   ~GifWriter() override;
+  void add_palette_sample(const cv::Mat& bgra) override;
   void push(const cv::Mat& bgra) override;
   void finish() override;
   std::vector<std::filesystem::path> outputs() const override { return {file_.target()}; }
 
  private:
   struct State;
+  void start();  // writes the header once the global palette (if any) is known
   AnimationSpec spec_;
   GifOptions options_;
   AtomicFile file_;

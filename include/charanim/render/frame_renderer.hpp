@@ -18,14 +18,16 @@ struct WarpedLayers {
 
 class FrameRenderer {
  public:
-  // d_ab and d_ba are CV_32FC2 displacement fields on A's and B's pixels; plate is CV_8UC3.
+  // d_ab and d_ba are CV_32FC2 displacement fields on A's and B's pixels; plate is CV_8UC3
+  // (opaque) or CV_8UC4 (straight alpha, e.g. all zero for a transparent background).
   FrameRenderer(const KeyPoses& poses, cv::Mat d_ab, cv::Mat d_ba, cv::Mat plate,
                 InverseMapOptions inverse = {});
 
   // Both layers warped to time t.
   WarpedLayers warp(double t) const;
 
-  // The frame at time t with blend weight w for B: BGRA, opaque.
+  // The frame at time t with blend weight w for B: BGRA, opaque over an opaque plate, straight
+  // alpha over a plate with alpha.
   cv::Mat render(double t, double w) const;
 
   // Composites blended layers over the plate.

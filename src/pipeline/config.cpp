@@ -1,0 +1,439 @@
+#include "charanim/pipeline/config.hpp"
+
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <type_traits>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "charanim/core/error.hpp"
+#include "charanim/io/atomic_file.hpp"
+
+namespace charanim {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+using ordered_json = nlohmann::ordered_json;
+
+namespace {
+
+// ---- Field lists: one line per field. A visitor v is called as v("key", field). ----------------
+// Adding a field to an options struct means adding its line here (a field left out is neither
+// saved nor accepted: its key in a file would be reported as unknown).
+
+template <class V> void fields(V& v, ReadOptions& o) { v("max_pixels", o.max_pixels); }
+
+template <class V> void fields(V& v, ChanVeseOptions& o) {
+  v("mu", o.mu);
+  v("nu", o.nu);
+  v("lambda1", o.lambda1);
+  v("lambda2", o.lambda2);
+  v("dt", o.dt);
+  v("epsilon", o.epsilon);
+  v("tolerance", o.tolerance);
+  v("max_iterations", o.max_iterations);
+  v("init_period", o.init_period);
+}
+
+template <class V> void fields(V& v, CharacterRegionOptions& o) {
+  v("min_region_fraction", o.min_region_fraction);
+  v("border_clusters", o.border_clusters);
+  v("border_band", o.border_band);
+  v("colour_sigma", o.colour_sigma);
+  v("colour_weight", o.colour_weight);
+  v("saliency_weight", o.saliency_weight);
+  v("centre_sigma", o.centre_sigma);
+  v("select_ratio", o.select_ratio);
+  v("min_score", o.min_score);
+  v("link_distance", o.link_distance);
+}
+
+template <class V> void fields(V& v, GrabCutRefineOptions& o) {
+  v("rect_iterations", o.rect_iterations);
+  v("mask_iterations", o.mask_iterations);
+  v("interior_erosion", o.interior_erosion);
+  v("constrain", o.constrain);
+}
+
+template <class V> void fields(V& v, SoftAlphaOptions& o) {
+  v("radius_px", o.radius_px);
+  v("eps", o.eps);
+  v("band_px", o.band_px);
+}
+
+template <class V> void fields(V& v, ExtractOptions& o) {
+  v("working_size", o.working_size);
+  v("region_size", o.region_size);
+  v("split_depth", o.split_depth);
+  v("box_padding", o.box_padding);
+  v("uniform_stddev", o.uniform_stddev);
+  v("chan_vese", o.chan_vese);
+  v("regions", o.regions);
+  v("grabcut", o.grabcut);
+  v("soft", o.soft);
+  v("hint_rect", o.hint_rect);
+  v("hint_mask", o.hint_mask);
+  v("seed", o.seed);
+}
+
+template <class V> void fields(V& v, PartOptions& o) {
+  v("mode", o.mode);
+  v("rect", o.rect);
+  v("mask", o.mask);
+  v("cascade_dir", o.cascade_dir);
+  v("min_face_fraction", o.min_face_fraction);
+  v("head_width", o.head_width);
+  v("head_height", o.head_height);
+  v("head_raise", o.head_raise);
+  v("feather", o.feather);
+}
+
+template <class V> void fields(V& v, FeatureBlockOptions& o) {
+  v("keep", o.keep);
+  v("block_length_px", o.block_length_px);
+  v("curvature_window_px", o.curvature_window_px);
+  v("suppression_px", o.suppression_px);
+  v("patch_size", o.patch_size);
+  v("moment_order", o.moment_order);
+  v("neighbours", o.neighbours);
+}
+
+template <class V> void fields(V& v, BlockMatchOptions& o) {
+  v("mirror_aware", o.mirror_aware);
+  v("appearance_weight", o.appearance_weight);
+  v("structure_weight", o.structure_weight);
+  v("path_weight", o.path_weight);
+  v("crossing_penalty", o.crossing_penalty);
+  v("unmatched_cost", o.unmatched_cost);
+  v("part_diagonal", o.part_diagonal);
+  v("candidates_per_block", o.candidates_per_block);
+}
+
+template <class V> void fields(V& v, CorrespondOptions& o) {
+  v("spacing", o.spacing);
+  v("min_samples", o.min_samples);
+  v("max_samples", o.max_samples);
+  v("smoothing_radius", o.smoothing_radius);
+  v("min_region_perimeter", o.min_region_perimeter);
+  v("blocks", o.blocks);
+  v("matching", o.matching);
+  v("max_block_rotation", o.max_block_rotation);
+  v("block_weight", o.block_weight);
+  v("use_flow", o.use_flow);
+  v("flow_step", o.flow_step);
+  v("flow_consistency_px", o.flow_consistency_px);
+  v("flow_weight", o.flow_weight);
+  v("flow_block_clearance", o.flow_block_clearance);
+  v("ring_distance", o.ring_distance);
+  v("ring_spacing", o.ring_spacing);
+  v("ring_weight", o.ring_weight);
+  v("still_spacing", o.still_spacing);
+  v("still_weight", o.still_weight);
+  v("remove_crossings", o.remove_crossings);
+}
+
+template <class V> void fields(V& v, ErbfOptions& o) {
+  v("shape", o.shape);
+  v("kernels", o.kernels);
+  v("max_kernels", o.max_kernels);
+  v("min_gain", o.min_gain);
+  v("target_rms_px", o.target_rms_px);
+  v("ridge", o.ridge);
+  v("min_sigma", o.min_sigma);
+  v("max_sigma", o.max_sigma);
+  v("max_aspect", o.max_aspect);
+  v("max_iterations", o.max_iterations);
+  v("refine_anchors", o.refine_anchors);
+  v("loss", o.loss);
+  v("loss_scale", o.loss_scale);
+}
+
+template <class V> void fields(V& v, InverseMapOptions& o) {
+  v("lattice_step", o.lattice_step);
+  v("iterations", o.iterations);
+}
+
+template <class V> void fields(V& v, BackgroundOptions& o) {
+  v("plate", o.plate);
+  v("working_size", o.working_size);
+  v("hole_grow", o.hole_grow);
+  v("inpaint_radius", o.inpaint_radius);
+}
+
+template <class V> void fields(V& v, Schedule& o) {
+  v("frames", o.frames);
+  v("fps", o.fps);
+  v("duration", o.duration);
+  v("loop", o.loop);
+  v("easing", o.easing);
+  v("hold", o.hold);
+}
+
+template <class V> void fields(V& v, GifOptions& o) {
+  v("palette", o.palette);
+  v("dithering", o.dithering);
+  v("speed", o.speed);
+}
+
+template <class V> void fields(V& v, WebpOptions& o) { v("method", o.method); }
+
+template <class V> void fields(V& v, Mp4Options& o) { v("preset", o.preset); }
+
+template <class V> void fields(V& v, WriterOptions& o) {
+  v("quality", o.quality);
+  v("gif", o.gif);
+  v("webp", o.webp);
+  v("mp4", o.mp4);
+  v("sprite_sheet", o.sprite_sheet);
+}
+
+template <class V> void fields(V& v, AnimateOptions& o) {
+  v("read", o.read);
+  v("extract", o.extract);
+  v("part", o.part);
+  v("second_pose", o.second_pose);
+  v("handles", o.handles);
+  v("correspond", o.correspond);
+  v("fit", o.fit);
+  v("inverse", o.inverse);
+  v("background", o.background);
+  v("schedule", o.schedule);
+  v("writer", o.writer);
+  v("format", o.format);
+  v("seed", o.seed);
+}
+
+// ---- Enum names ---------------------------------------------------------------------------------
+
+template <class E> struct EnumNames;
+#define CHARANIM_ENUM_NAMES(E, ...)                                        \
+  template <> struct EnumNames<E> {                                        \
+    static constexpr std::pair<E, const char*> table[] = {__VA_ARGS__};    \
+  }
+CHARANIM_ENUM_NAMES(PartMode, {PartMode::automatic, "auto"}, {PartMode::whole, "whole"},
+                    {PartMode::rect, "rect"}, {PartMode::mask, "mask"});
+CHARANIM_ENUM_NAMES(KernelShape, {KernelShape::elliptic, "elliptic"}, {KernelShape::circular, "circular"});
+CHARANIM_ENUM_NAMES(RobustLoss, {RobustLoss::none, "none"}, {RobustLoss::huber, "huber"},
+                    {RobustLoss::cauchy, "cauchy"});
+CHARANIM_ENUM_NAMES(LoopMode, {LoopMode::pingpong, "pingpong"}, {LoopMode::forward, "forward"},
+                    {LoopMode::once, "once"});
+CHARANIM_ENUM_NAMES(Easing, {Easing::linear, "linear"}, {Easing::smooth, "smooth"});
+CHARANIM_ENUM_NAMES(GifPalette, {GifPalette::global, "global"}, {GifPalette::per_frame, "per-frame"});
+CHARANIM_ENUM_NAMES(OutputFormat, {OutputFormat::gif, "gif"}, {OutputFormat::webp, "webp"},
+                    {OutputFormat::mp4, "mp4"}, {OutputFormat::png, "png"},
+                    {OutputFormat::null, "null"});
+#undef CHARANIM_ENUM_NAMES
+
+// ---- Pictures as base64 PNG ---------------------------------------------------------------------
+
+constexpr char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+std::string base64_encode(const std::vector<std::uint8_t>& in) {
+  std::string out;
+  out.reserve((in.size() + 2) / 3 * 4);
+  for (std::size_t i = 0; i < in.size(); i += 3) {
+    const unsigned n = (in[i] << 16) | ((i + 1 < in.size() ? in[i + 1] : 0) << 8) |
+                       (i + 2 < in.size() ? in[i + 2] : 0);
+    out += kBase64[(n >> 18) & 63];
+    out += kBase64[(n >> 12) & 63];
+    out += i + 1 < in.size() ? kBase64[(n >> 6) & 63] : '=';
+    out += i + 2 < in.size() ? kBase64[n & 63] : '=';
+  }
+  return out;
+}
+
+std::optional<std::vector<std::uint8_t>> base64_decode(const std::string& in) {
+  std::vector<std::uint8_t> out;
+  unsigned buffer = 0;
+  int bits = 0;
+  for (char c : in) {
+    if (c == '=') break;
+    const char* p = std::strchr(kBase64, c);
+    if (!p || c == '\0') return std::nullopt;
+    buffer = (buffer << 6) | static_cast<unsigned>(p - kBase64);
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      out.push_back(static_cast<std::uint8_t>((buffer >> bits) & 0xFF));
+    }
+  }
+  return out;
+}
+
+[[noreturn]] void bad(const std::string& where, const std::string& what) {
+  throw Error(ErrorCode::usage, "config: '" + where + "' " + what);
+}
+
+template <class T> constexpr bool is_optional = false;
+template <class T> constexpr bool is_optional<std::optional<T>> = true;
+
+// ---- Writing ------------------------------------------------------------------------------------
+
+struct Writer {
+  ordered_json& out;
+
+  template <class T>
+  static ordered_json encode(T& value) {
+    if constexpr (requires(Writer& w) { fields(w, value); }) {
+      ordered_json sub = ordered_json::object();
+      Writer w{sub};
+      fields(w, value);
+      return sub;
+    } else if constexpr (std::is_enum_v<T>) {
+      for (const auto& [e, name] : EnumNames<T>::table)
+        if (e == value) return name;
+      CHARANIM_ASSERT(false);
+      return nullptr;
+    } else if constexpr (is_optional<T>) {
+      if (!value) return nullptr;
+      return encode(*value);
+    } else if constexpr (std::is_same_v<T, cv::Rect>) {
+      return ordered_json::array({value.x, value.y, value.width, value.height});
+    } else if constexpr (std::is_same_v<T, cv::Mat>) {
+      if (value.empty()) return nullptr;
+      std::vector<std::uint8_t> png;
+      CHARANIM_ASSERT(cv::imencode(".png", value, png));
+      return "png:" + base64_encode(png);
+    } else if constexpr (std::is_same_v<T, fs::path>) {
+      return value.string();
+    } else {
+      return value;
+    }
+  }
+
+  template <class T>
+  void operator()(const char* key, T& value) {
+    out[key] = encode(value);
+  }
+};
+
+// ---- Reading ------------------------------------------------------------------------------------
+
+struct Reader {
+  const json& in;
+  std::string where;
+  std::set<std::string> known;
+
+  template <class T>
+  static void decode(const json& j, T& value, const std::string& where) {
+    if constexpr (requires(Reader& r) { fields(r, value); }) {
+      if (!j.is_object()) bad(where, "must be an object");
+      Reader r{j, where, {}};
+      fields(r, value);
+      for (const auto& item : j.items()) {
+        if (!r.known.count(item.key())) {
+          throw Error(ErrorCode::usage, "config: unknown key '" +
+                                            (where.empty() ? "" : where + ".") + item.key() + "'");
+        }
+      }
+    } else if constexpr (std::is_enum_v<T>) {
+      if (!j.is_string()) bad(where, "must be a string");
+      std::string names;
+      for (const auto& [e, name] : EnumNames<T>::table) {
+        if (j.get<std::string>() == name) {
+          value = e;
+          return;
+        }
+        names += names.empty() ? name : std::string("|") + name;
+      }
+      bad(where, "must be one of " + names + ", got '" + j.get<std::string>() + "'");
+    } else if constexpr (is_optional<T>) {
+      if (j.is_null()) {
+        value.reset();
+      } else {
+        typename T::value_type inner{};
+        decode(j, inner, where);
+        value = std::move(inner);
+      }
+    } else if constexpr (std::is_same_v<T, cv::Rect>) {
+      if (!j.is_array() || j.size() != 4) bad(where, "must be [x, y, width, height]");
+      int v[4];
+      for (int i = 0; i < 4; ++i) decode(j[static_cast<std::size_t>(i)], v[i], where);
+      value = cv::Rect(v[0], v[1], v[2], v[3]);
+    } else if constexpr (std::is_same_v<T, cv::Mat>) {
+      if (j.is_null()) {
+        value = cv::Mat();
+        return;
+      }
+      const std::string s = j.is_string() ? j.get<std::string>() : std::string();
+      const auto bytes = s.rfind("png:", 0) == 0 ? base64_decode(s.substr(4)) : std::nullopt;
+      if (bytes) value = cv::imdecode(*bytes, cv::IMREAD_UNCHANGED);
+      if (!bytes || value.empty()) bad(where, "must be null or a picture as \"png:BASE64\"");
+    } else if constexpr (std::is_same_v<T, fs::path>) {
+      if (!j.is_string()) bad(where, "must be a string");
+      value = j.get<std::string>();
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      if (!j.is_string()) bad(where, "must be a string");
+      value = j.get<std::string>();
+    } else if constexpr (std::is_same_v<T, bool>) {
+      if (!j.is_boolean()) bad(where, "must be true or false");
+      value = j.get<bool>();
+    } else if constexpr (std::is_floating_point_v<T>) {
+      if (!j.is_number()) bad(where, "must be a number");
+      value = j.get<T>();
+    } else if constexpr (std::is_integral_v<T>) {
+      if (!j.is_number_integer()) bad(where, "must be a whole number");
+      if constexpr (std::is_unsigned_v<T>) {
+        if (!j.is_number_unsigned()) bad(where, "must not be negative");
+        value = j.get<T>();
+      } else {
+        const auto v = j.get<std::int64_t>();
+        if (v < std::numeric_limits<T>::min() || v > std::numeric_limits<T>::max()) {
+          bad(where, "is out of range");
+        }
+        value = static_cast<T>(v);
+      }
+    } else {
+      static_assert(sizeof(T) == 0, "no JSON decoding for this field type");
+    }
+  }
+
+  template <class T>
+  void operator()(const char* key, T& value) {
+    known.insert(key);
+    if (const auto it = in.find(key); it != in.end()) {
+      decode(*it, value, where.empty() ? std::string(key) : where + "." + key);
+    }
+  }
+};
+
+}  // namespace
+
+std::string config_to_json(const AnimateOptions& options) {
+  AnimateOptions copy = options;  // the field lists take references; nothing is modified
+  return Writer::encode(copy).dump(2) + "\n";
+}
+
+void apply_config_json(const std::string& text, AnimateOptions& options) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw Error(ErrorCode::usage, std::string("config is not valid JSON: ") + e.what());
+  }
+  AnimateOptions updated = options;
+  Reader::decode(j, updated, "");
+  options = std::move(updated);
+}
+
+void load_config_file(const fs::path& path, AnimateOptions& options) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorCode::input, "cannot read config '" + path.string() + "'");
+  std::stringstream s;
+  s << in.rdbuf();
+  try {
+    apply_config_json(s.str(), options);
+  } catch (const Error& e) {
+    throw Error(e.code(), "'" + path.string() + "': " + e.what());
+  }
+}
+
+void save_config_file(const fs::path& path, const AnimateOptions& options) {
+  write_file_atomic(path, config_to_json(options));
+}
+
+}  // namespace charanim
