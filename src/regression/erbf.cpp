@@ -1,22 +1,44 @@
-#include "charanim/regression/erbf.hpp"
-
+// The fitted field as a value: evaluation at points, exact and lattice-interpolated images.
+// The fit itself is in erbf_fit.cpp.
 #include <algorithm>
 #include <cmath>
-#include <limits>
 
-#include <Eigen/Cholesky>
-#include <Eigen/QR>
 #include <opencv2/core/utility.hpp>
 
 #include "charanim/core/error.hpp"
 #include "charanim/core/options.hpp"
+#include "charanim/regression/erbf.hpp"
 
 namespace charanim {
 
+const char* to_string(KernelShape shape) {
+  return shape == KernelShape::elliptic ? "erbf" : "rbf";
+}
+
+const char* to_string(RobustLoss loss) {
+  switch (loss) {
+    case RobustLoss::none: return "none";
+    case RobustLoss::huber: return "huber";
+    case RobustLoss::cauchy: return "cauchy";
+  }
+  return "none";
+}
+
 std::optional<std::string> ErbfOptions::validate() const {
-  return first_problem({check_range("kernels", kernels, 0, 1000),
-                        check_range("ridge", ridge, 0.0, 1e6),
-                        check_range("sigma_scale", sigma_scale, 0.01, 100.0)});
+  if (auto p = first_problem({check_range("kernels", kernels, 0, 1000),
+                              check_range("max_kernels", max_kernels, 1, 1000),
+                              check_range("min_gain", min_gain, 0.0, 1.0),
+                              check_range("target_rms_px", target_rms_px, 0.0, 1e6),
+                              check_range("ridge", ridge, 0.0, 1e6),
+                              check_range("min_sigma", min_sigma, 1e-4, 10.0),
+                              check_range("max_sigma", max_sigma, 1e-4, 100.0),
+                              check_range("max_aspect", max_aspect, 1.0, 100.0),
+                              check_range("max_iterations", max_iterations, 0, 10000),
+                              check_range("refine_anchors", refine_anchors, 0, 100000000),
+                              check_range("loss_scale", loss_scale, 1e-6, 1e6)}))
+    return p;
+  if (min_sigma >= max_sigma) return std::string("min_sigma must be below max_sigma");
+  return std::nullopt;
 }
 
 ErbfField::ErbfField(std::vector<EllipticKernel> kernels, Eigen::MatrixX2d weights,
@@ -37,43 +59,158 @@ Eigen::Vector2d ErbfField::evaluate(const Eigen::Vector2d& u) const {
 }
 
 Eigen::MatrixX2d ErbfField::evaluate(const Eigen::MatrixX2d& points) const {
-  Eigen::MatrixX2d out(points.rows(), 2);
-  for (Eigen::Index i = 0; i < points.rows(); ++i) {
-    out.row(i) = evaluate(Eigen::Vector2d(points.row(i).transpose())).transpose();
+  // Eq. 3–5, one kernel at a time over all points (Eigen's vectorised exp).
+  Eigen::MatrixX2d out = (points * linear_.transpose()).rowwise() + offset_.transpose();
+  for (std::size_t i = 0; i < kernels_.size(); ++i) {
+    const EllipticKernel& k = kernels_[i];
+    const double c = std::cos(k.theta), s = std::sin(k.theta);
+    const Eigen::ArrayXd dx = points.col(0).array() - k.center.x();
+    const Eigen::ArrayXd dy = points.col(1).array() - k.center.y();
+    const Eigen::ArrayXd p = (c * dx + s * dy) / (k.aspect * k.sigma);
+    const Eigen::ArrayXd q = (-s * dx + c * dy) * (k.aspect / k.sigma);
+    const Eigen::ArrayXd v = (-0.5 * (p * p + q * q)).exp();
+    const auto row = static_cast<Eigen::Index>(i);
+    out.col(0).array() += weights_(row, 0) * v;
+    out.col(1).array() += weights_(row, 1) * v;
   }
   return out;
 }
 
-cv::Mat ErbfField::displacement_on_grid(cv::Size size, int step) const {
-  CHARANIM_ASSERT(size.width > 0 && size.height > 0 && step >= 1);
-  const int gw = (size.width - 1 + step - 1) / step + 1;
-  const int gh = (size.height - 1 + step - 1) / step + 1;
-  cv::Mat lattice(gh, gw, CV_32FC2);
-  cv::parallel_for_(cv::Range(0, gh), [&](const cv::Range& rows) {
-    for (int j = rows.start; j < rows.end; ++j) {
-      for (int i = 0; i < gw; ++i) {
-        const Eigen::Vector2d f = evaluate(Eigen::Vector2d(i * step, j * step));
-        lattice.at<cv::Vec2f>(j, i) = cv::Vec2f(static_cast<float>(f.x()), static_cast<float>(f.y()));
-      }
+Eigen::Matrix2d ErbfField::jacobian(const Eigen::Vector2d& u) const {
+  Eigen::Matrix2d j = linear_;
+  for (std::size_t i = 0; i < kernels_.size(); ++i) {
+    j += weights_.row(static_cast<Eigen::Index>(i)).transpose() *
+         kernel_gradient(kernels_[i], u).transpose();
+  }
+  return j;
+}
+
+double ErbfField::interpolation_error_bound(int step) const {
+  // Bilinear interpolation on an h × h cell errs by at most h²/8 (‖f_xx‖∞ + ‖f_yy‖∞); each
+  // second derivative of α_ic k_i is bounded by |α_ic| · curvature_bound().
+  double worst = 0;
+  for (int c = 0; c < 2; ++c) {
+    double sum = 0;
+    for (std::size_t i = 0; i < kernels_.size(); ++i)
+      sum += std::abs(weights_(static_cast<Eigen::Index>(i), c)) * kernels_[i].curvature_bound();
+    worst = std::max(worst, sum);
+  }
+  const double h = step;
+  return h * h / 8.0 * 2.0 * worst;
+}
+
+cv::Mat ErbfField::displacement_exact(cv::Size size) const {
+  CHARANIM_ASSERT(size.width > 0 && size.height > 0);
+  cv::Mat field(size, CV_32FC2);
+  cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& rows) {
+    Eigen::MatrixX2d points(size.width, 2);
+    for (int x = 0; x < size.width; ++x) points(x, 0) = x;
+    for (int y = rows.start; y < rows.end; ++y) {
+      points.col(1).setConstant(y);
+      const Eigen::MatrixX2d f = evaluate(points);
+      cv::Vec2f* out = field.ptr<cv::Vec2f>(y);
+      for (int x = 0; x < size.width; ++x)
+        out[x] = cv::Vec2f(static_cast<float>(f(x, 0)), static_cast<float>(f(x, 1)));
     }
   });
+  return field;
+}
+
+namespace {
+
+// Kernels are dropped where k < exp(−½ r²) = 2.3e-11 (r = 7): far below any pixel error.
+constexpr double kTruncationRadius = 7.0;
+
+// Adds α_i k_i(x_l, y) for the lattice x_l = l·h, l = 0 … n−1, of one lattice row, by the
+// exact recurrence of a Gaussian along a line: with g(l) = exp(A t² + B t + C), t = l·h − v_x,
+// g(l+1)/g(l) = exp(A h (2t + h) + B h) and that ratio itself changes by exp(2 A h²) per step,
+// so a row costs two exp() per kernel instead of one per point. Only the stretch of the row
+// where the exponent is ≥ −½ r² is visited.
+void add_kernel_row(const EllipticKernel& k, const Eigen::RowVector2d& alpha, double y, double h,
+                    int n, double* fx, double* fy) {
+  const Eigen::Matrix2d q = k.precision();
+  const double ty = y - k.center.y();
+  const double a = -0.5 * q(0, 0), b = -q(0, 1) * ty, c = -0.5 * q(1, 1) * ty * ty;
+  const double floor_exp = -0.5 * kTruncationRadius * kTruncationRadius;
+  // a t² + b t + c ≥ floor_exp  ⇔  t in [t0, t1] (a < 0).
+  const double disc = b * b - 4 * a * (c - floor_exp);
+  if (disc <= 0) return;
+  const double root = std::sqrt(disc);
+  const double t0 = (-b + root) / (2 * a), t1 = (-b - root) / (2 * a);
+  const double lo = std::min(t0, t1) + k.center.x(), hi = std::max(t0, t1) + k.center.x();
+  const int l0 = std::max(0, static_cast<int>(std::ceil(lo / h)));
+  const int l1 = std::min(n - 1, static_cast<int>(std::floor(hi / h)));
+  if (l0 > l1) return;
+  double t = l0 * h - k.center.x();
+  double g = std::exp(a * t * t + b * t + c);
+  double ratio = std::exp(a * h * (2 * t + h) + b * h);
+  const double ratio_step = std::exp(2 * a * h * h);
+  const double ax = alpha(0), ay = alpha(1);
+  for (int l = l0; l <= l1; ++l) {
+    fx[l] += ax * g;
+    fy[l] += ay * g;
+    g *= ratio;
+    ratio *= ratio_step;
+  }
+}
+
+}  // namespace
+
+cv::Mat ErbfField::displacement_on_grid(cv::Size size, int step) const {
+  CHARANIM_ASSERT(size.width > 0 && size.height > 0 && step >= 0);
+  if (step == 0) {
+    step = 8;
+    while (step > 1 && interpolation_error_bound(step) > 0.02) --step;
+  }
+  const int gw = (size.width - 1 + step - 1) / step + 1;
+  const int gh = (size.height - 1 + step - 1) / step + 1;
+  const double h = step;
+
+  // 1. Exact F on the lattice (x, y) = (i·step, j·step).
+  cv::Mat lattice(gh, gw, CV_32FC2);
+  cv::parallel_for_(cv::Range(0, gh), [&](const cv::Range& rows) {
+    std::vector<double> fx(static_cast<std::size_t>(gw)), fy(static_cast<std::size_t>(gw));
+    for (int j = rows.start; j < rows.end; ++j) {
+      const double y = j * h;
+      for (int i = 0; i < gw; ++i) {  // the affine part P(u) = M u + ε (Eq. 5)
+        const double x = i * h;
+        fx[i] = linear_(0, 0) * x + linear_(0, 1) * y + offset_(0);
+        fy[i] = linear_(1, 0) * x + linear_(1, 1) * y + offset_(1);
+      }
+      for (std::size_t k = 0; k < kernels_.size(); ++k)  // the radial part R(u) (Eq. 4)
+        add_kernel_row(kernels_[k], weights_.row(static_cast<Eigen::Index>(k)), y, h, gw,
+                       fx.data(), fy.data());
+      cv::Vec2f* out = lattice.ptr<cv::Vec2f>(j);
+      for (int i = 0; i < gw; ++i)
+        out[i] = cv::Vec2f(static_cast<float>(fx[i]), static_cast<float>(fy[i]));
+    }
+  });
+  if (step == 1) return lattice(cv::Rect(0, 0, size.width, size.height)).clone();
+
+  // 2. Bilinear in between: blend two lattice rows, then walk each cell of the blended row.
   cv::Mat field(size, CV_32FC2);
   const float inv = 1.0f / static_cast<float>(step);
   cv::parallel_for_(cv::Range(0, size.height), [&](const cv::Range& rows) {
+    std::vector<float> row(static_cast<std::size_t>(2 * gw));
     for (int y = rows.start; y < rows.end; ++y) {
-      const float gy = y * inv;
-      const int j0 = std::min(static_cast<int>(gy), gh - 2 < 0 ? 0 : gh - 2);
+      const int j0 = std::min(y / step, std::max(gh - 2, 0));
       const int j1 = std::min(j0 + 1, gh - 1);
-      const float fy = gy - j0;
-      const cv::Vec2f* r0 = lattice.ptr<cv::Vec2f>(j0);
-      const cv::Vec2f* r1 = lattice.ptr<cv::Vec2f>(j1);
-      cv::Vec2f* out = field.ptr<cv::Vec2f>(y);
-      for (int x = 0; x < size.width; ++x) {
-        const float gx = x * inv;
-        const int i0 = std::min(static_cast<int>(gx), gw - 2 < 0 ? 0 : gw - 2);
-        const int i1 = std::min(i0 + 1, gw - 1);
-        const float fx = gx - i0;
-        out[x] = (r0[i0] * (1 - fx) + r0[i1] * fx) * (1 - fy) + (r1[i0] * (1 - fx) + r1[i1] * fx) * fy;
+      const float wy = static_cast<float>(y - j0 * step) * inv;
+      const float* r0 = lattice.ptr<float>(j0);
+      const float* r1 = lattice.ptr<float>(j1);
+      for (int i = 0; i < 2 * gw; ++i) row[i] = r0[i] + wy * (r1[i] - r0[i]);
+      float* out = field.ptr<float>(y);
+      for (int i = 0; i < gw; ++i) {
+        const int x0 = i * step;
+        const int x1 = std::min(x0 + step, size.width);
+        if (x0 >= size.width) break;
+        const int i1 = std::min(i + 1, gw - 1);
+        const float ax = row[2 * i], ay = row[2 * i + 1];
+        const float sx = (row[2 * i1] - ax) * inv, sy = (row[2 * i1 + 1] - ay) * inv;
+        for (int x = x0, r = 0; x < x1; ++x, ++r) {
+          out[2 * x] = ax + sx * static_cast<float>(r);
+          out[2 * x + 1] = ay + sy * static_cast<float>(r);
+        }
       }
     }
   });
@@ -84,101 +221,6 @@ double fit_rms(const ErbfField& field, const Anchors& anchors) {
   if (anchors.empty()) return 0;
   const Eigen::MatrixX2d r = field.evaluate(anchors.from) - anchors.displacement();
   return std::sqrt(r.squaredNorm() / static_cast<double>(anchors.size()));
-}
-
-namespace {
-
-// Weighted least squares for the affine part: d ≈ [x y 1] β (β is 3 × 2).
-void fit_affine(const Anchors& anchors, Eigen::Matrix2d* linear, Eigen::Vector2d* offset) {
-  const Eigen::Index n = anchors.size();
-  Eigen::MatrixXd design(n, 3);
-  design.leftCols(2) = anchors.from;
-  design.col(2).setOnes();
-  const Eigen::VectorXd sw = anchors.weight.cwiseSqrt();
-  const Eigen::MatrixXd a = sw.asDiagonal() * design;
-  const Eigen::MatrixXd b = sw.asDiagonal() * anchors.displacement();
-  // Column-pivoting QR copes with anchors on one line (rank-deficient design).
-  const Eigen::MatrixXd beta = a.colPivHouseholderQr().solve(b);
-  *linear = beta.topRows(2).transpose();
-  *offset = beta.row(2).transpose();
-}
-
-}  // namespace
-
-ErbfField fit_erbf(const Anchors& anchors, const ErbfOptions& options, FitSummary* summary) {
-  ensure_valid(options);
-  const Eigen::Index n = anchors.size();
-  if (n == 0) throw Error(ErrorCode::nothing_to_animate, "no anchors to fit");
-  if (!anchors.from.allFinite() || !anchors.to.allFinite() || !anchors.weight.allFinite() ||
-      (anchors.weight.array() < 0).any()) {
-    throw Error(ErrorCode::nothing_to_animate, "anchors are not finite or have negative weights");
-  }
-
-  Eigen::Matrix2d linear;
-  Eigen::Vector2d offset;
-  fit_affine(anchors, &linear, &offset);
-  const Eigen::MatrixX2d residual =
-      anchors.displacement() - ((anchors.from * linear.transpose()).rowwise() + offset.transpose());
-
-  // Kernel centres: the anchor with the largest affine residual first, then farthest points.
-  const int m = static_cast<int>(std::min<Eigen::Index>(options.kernels, n));
-  std::vector<EllipticKernel> kernels;
-  std::vector<double> nearest(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
-  Eigen::Index next = 0;
-  residual.rowwise().squaredNorm().maxCoeff(&next);
-  for (int k = 0; k < m; ++k) {
-    EllipticKernel kernel;
-    kernel.center = anchors.from.row(next).transpose();
-    kernels.push_back(kernel);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      nearest[static_cast<std::size_t>(i)] = std::min(
-          nearest[static_cast<std::size_t>(i)], (anchors.from.row(i) - anchors.from.row(next)).norm());
-    }
-    next = std::max_element(nearest.begin(), nearest.end()) - nearest.begin();
-  }
-  // Common scale: the median distance from a centre to its nearest other centre.
-  if (m > 0) {
-    std::vector<double> spacing;
-    for (int i = 0; i < m; ++i) {
-      double best = std::numeric_limits<double>::infinity();
-      for (int j = 0; j < m; ++j)
-        if (i != j) best = std::min(best, (kernels[i].center - kernels[j].center).norm());
-      if (std::isfinite(best) && best > 0) spacing.push_back(best);
-    }
-    double sigma = 1.0;
-    if (!spacing.empty()) {
-      std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
-      sigma = spacing[spacing.size() / 2];
-    }
-    for (auto& k : kernels) k.sigma = std::max(1.0, sigma * options.sigma_scale);
-  }
-
-  // Eq. 8 with a ridge: (Kᵀ W K + λ I) A = Kᵀ W (F − P), solved by Cholesky (LDLᵀ).
-  Eigen::MatrixX2d weights(m, 2);
-  if (m > 0) {
-    Eigen::MatrixXd k(n, m);
-    for (Eigen::Index i = 0; i < n; ++i)
-      for (int j = 0; j < m; ++j) k(i, j) = kernels[j](anchors.from.row(i).transpose());
-    const Eigen::MatrixXd kw = anchors.weight.asDiagonal() * k;
-    Eigen::MatrixXd normal = k.transpose() * kw;
-    const double lambda = options.ridge * std::max(1e-12, normal.trace() / m);
-    normal.diagonal().array() += lambda;
-    weights = normal.ldlt().solve(kw.transpose() * residual);
-  }
-  ErbfField field(std::move(kernels), weights, linear, offset);
-
-  if (summary) {
-    const Eigen::MatrixX2d r = field.evaluate(anchors.from) - anchors.displacement();
-    summary->method = "rbf";
-    summary->kernels = m;
-    summary->converged = true;
-    summary->iterations = 0;
-    summary->initial_cost = 0.5 * (anchors.weight.asDiagonal() * residual.rowwise().squaredNorm()).sum();
-    summary->final_cost = 0.5 * (anchors.weight.asDiagonal() * r.rowwise().squaredNorm()).sum();
-    summary->rms_px = std::sqrt(r.squaredNorm() / static_cast<double>(n));
-    summary->message = "linear least squares with circular kernels (no non-linear refinement)";
-  }
-  return field;
 }
 
 }  // namespace charanim

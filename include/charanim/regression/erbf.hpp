@@ -1,14 +1,22 @@
 #pragma once
-// Displacement field of kernels plus an affine part (paper Eq. 3–5):
+// Displacement field of elliptic kernels plus an affine part (paper Eq. 3–5):
 //   F(u) = Σ_i α_i k_i(u) + M u + ε,   α_i ∈ R²,
 // with the kernels shared by the x and y displacements (one centre, shape and scale per kernel,
-// a 2-vector weight), so that a kernel describes one moving piece of the character.
+// a 2-vector weight): a kernel describes one moving piece of the character, and sharing halves
+// the non-linear parameters, so the same anchors support twice as many pieces.
 //
-// FIRST FORM: fit_erbf() fits the affine part by weighted least squares, places kernels by
-// farthest-point sampling from the anchor with the largest affine residual, gives them a
-// circular shape and a common scale, and solves the weights by regularised linear least squares
-// (Eq. 8). The joint non-linear refinement of centres, orientations, scales, aspects and weights
-// (paper §5.3) and the choice of the kernel count by residual analysis are not done yet.
+// fit_erbf() (paper §5.3, done better where the paper is vague):
+//  1. the affine part by weighted least squares;
+//  2. kernels added one at a time where the smoothed residual is largest, oriented along the
+//     local anchor distribution (the contour direction, paper Fig. 5) and sized by the best of a
+//     few candidate scales; after each addition all weights and the affine part are re-solved by
+//     ridge-regularised linear least squares (Eq. 8, Cholesky — never an explicit inverse);
+//     with `kernels = 0` the count is chosen here by residual analysis on held-out anchors;
+//  3. joint refinement of centres, orientations, scales, aspects, weights and the affine part
+//     by Levenberg–Marquardt (Ceres, analytic Jacobians; σ and a live as log σ, log a; optional
+//     robust loss; per-anchor weights). The paper uses gradient descent on the same objective.
+// The circular RBF baseline (method = rbf) is the same fit with a ≡ 1 and θ unused, so every
+// comparison is like for like.
 
 #include <optional>
 #include <string>
@@ -22,20 +30,45 @@
 
 namespace charanim {
 
+enum class KernelShape {
+  elliptic,  // ERBF: arbitrary orientation and aspect (the paper's method)
+  circular,  // RBF baseline: a = 1
+};
+
+enum class RobustLoss {
+  none,    // plain least squares
+  huber,   // quadratic below loss_scale px, linear above
+  cauchy,  // log(1 + (r/loss_scale)²): strongly down-weights gross outliers
+};
+
 struct ErbfOptions {
-  int kernels = 18;          // number of kernels (the paper settles near 18)
-  double ridge = 1e-6;       // Tikhonov weight on α in Eq. 8, relative to the mean diagonal
-  double sigma_scale = 1.0;  // kernel scale × the median spacing between kernel centres
+  KernelShape shape = KernelShape::elliptic;  // elliptic = ERBF, circular = RBF baseline
+  int kernels = 18;             // number of kernels; 0 = choose by residual analysis
+  int max_kernels = 40;         // upper limit when kernels = 0
+  double min_gain = 0.03;       // kernels = 0: keep adding while held-out rms drops ≥ 3 % per kernel
+  double target_rms_px = 0.1;   // kernels = 0: stop adding once the rms is this small
+  double ridge = 1e-6;          // Tikhonov weight on α (Eq. 8 and the refinement), × Σ anchor weights
+  double min_sigma = 0.02;      // smallest σ, × the anchors' extent (keeps fields smooth)
+  double max_sigma = 2.0;       // largest σ, × the anchors' extent
+  double max_aspect = 8.0;      // largest a (and smallest 1/a) of an elliptic kernel
+  int max_iterations = 30;      // Levenberg–Marquardt iterations (0 = no joint refinement)
+  int refine_anchors = 0;       // refine on at most this many anchors, evenly spread (0 = all);
+                                // weights and affine part are then re-solved on all anchors
+  RobustLoss loss = RobustLoss::none;  // robust loss of the refinement
+  double loss_scale = 2.0;      // px: residual size where the robust loss starts to bend
   std::optional<std::string> validate() const;
 };
+
+const char* to_string(KernelShape shape);  // "erbf" | "rbf"
+const char* to_string(RobustLoss loss);    // "none" | "huber" | "cauchy"
 
 struct FitSummary {
   std::string method;        // "erbf" or "rbf"
   int kernels = 0;
   bool converged = false;
-  int iterations = 0;
-  double initial_cost = 0;   // ½ Σ w‖r‖² before refinement
-  double final_cost = 0;     // after
+  int iterations = 0;        // Levenberg–Marquardt iterations
+  double initial_cost = 0;   // ½ Σ w ρ(‖r‖²) + ridge term, after the linear initialisation
+  double final_cost = 0;     // after the joint refinement
   double rms_px = 0;         // √(Σ‖r‖² / n) over the anchors, unweighted
   std::string message;
 };
@@ -46,13 +79,25 @@ class ErbfField {
   ErbfField(std::vector<EllipticKernel> kernels, Eigen::MatrixX2d weights, Eigen::Matrix2d linear,
             Eigen::Vector2d offset);
 
-  // F(u) for one point and for n points (n × 2).
+  // F(u) for one point and for n points (n × 2, vectorised over points).
   Eigen::Vector2d evaluate(const Eigen::Vector2d& u) const;
   Eigen::MatrixX2d evaluate(const Eigen::MatrixX2d& points) const;
 
-  // F on every pixel centre of an image of `size`, CV_32FC2 (dx, dy). Exact on a lattice of
-  // `step` pixels and bilinear in between; smooth fields lose well under 0.05 px at step 4.
-  cv::Mat displacement_on_grid(cv::Size size, int step = 4) const;
+  // ∂F/∂u at u (2 × 2, row = displacement component).
+  Eigen::Matrix2d jacobian(const Eigen::Vector2d& u) const;
+
+  // F on every pixel centre of an image of `size`, CV_32FC2 (dx, dy): exact on a lattice of
+  // `step` pixels, bilinear in between, parallel over rows. step = 0 chooses the largest step
+  // ≤ 8 whose error bound (interpolation_error_bound) is ≤ 0.02 px, at least 1.
+  cv::Mat displacement_on_grid(cv::Size size, int step = 0) const;
+
+  // Exact F on every pixel (the reference for displacement_on_grid; slow).
+  cv::Mat displacement_exact(cv::Size size) const;
+
+  // A guaranteed bound on |bilinear − exact| per component at lattice step h:
+  // h²/8 · (|F_xx| + |F_yy|)max ≤ h²/4 · Σ_i ‖α_i‖_∞ max(a_i, 1/a_i)² / σ_i² (the affine part
+  // is reproduced exactly by bilinear interpolation).
+  double interpolation_error_bound(int step) const;
 
   const std::vector<EllipticKernel>& kernels() const { return kernels_; }
   const Eigen::MatrixX2d& weights() const { return weights_; }  // m × 2, row i = α_i
@@ -67,7 +112,10 @@ class ErbfField {
 };
 
 // Fits F to anchors.displacement() at anchors.from. Throws Error(usage) for bad options and
-// Error(nothing_to_animate) for unusable anchors (none, or not finite).
+// Error(nothing_to_animate) for unusable anchors (none, not finite, negative or all-zero
+// weights). Few anchors are a regularised answer, never NaN: the kernel count is capped so that
+// the parameters do not outnumber the residuals (said in summary->message), collinear anchors
+// are handled by the pivoting / ridge-regularised solves.
 ErbfField fit_erbf(const Anchors& anchors, const ErbfOptions& options = {},
                    FitSummary* summary = nullptr);
 

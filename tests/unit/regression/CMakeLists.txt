@@ -1,1 +1,1 @@
-target_sources(charanim_tests PRIVATE erbf_test.cpp)
+target_sources(charanim_tests PRIVATE elliptic_kernel_test.cpp erbf_test.cpp)

@@ -1,0 +1,692 @@
+// fit_erbf(): affine least squares, greedy residual-driven kernel placement with ridge linear
+// least squares (Eq. 8), model order by held-out residual, and joint Levenberg–Marquardt
+// refinement with Ceres (paper §5.3). See erbf.hpp for the outline.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <numeric>
+#include <sstream>
+
+#include <ceres/ceres.h>
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+
+#include "charanim/core/error.hpp"
+#include "charanim/core/options.hpp"
+#include "charanim/regression/erbf.hpp"
+#include "charanim/regression/erbf_cost.hpp"
+
+namespace charanim {
+namespace {
+
+// The anchors in normalised units: u' = (u − centre) / scale, d' = d / scale, with scale the
+// larger side of the anchors' bounding box, so that options in "× extent" units mean the same
+// on every picture and the solves are well conditioned.
+struct Data {
+  Eigen::MatrixX2d u;
+  Eigen::MatrixX2d d;
+  Eigen::VectorXd w;
+  Eigen::Vector2d centre = Eigen::Vector2d::Zero();
+  double scale = 1;
+  Eigen::Vector2d lo, hi;  // bounding box of u
+};
+
+Data normalise(const Anchors& anchors) {
+  Data data;
+  const Eigen::Vector2d lo = anchors.from.colwise().minCoeff().transpose();
+  const Eigen::Vector2d hi = anchors.from.colwise().maxCoeff().transpose();
+  data.centre = 0.5 * (lo + hi);
+  const double extent = (hi - lo).maxCoeff();
+  data.scale = extent > 1e-9 ? extent : 1.0;
+  data.u = (anchors.from.rowwise() - data.centre.transpose()) / data.scale;
+  data.d = anchors.displacement() / data.scale;
+  data.w = anchors.weight;
+  data.lo = (lo - data.centre) / data.scale;
+  data.hi = (hi - data.centre) / data.scale;
+  return data;
+}
+
+// k(u_j) for all anchors (vectorised).
+Eigen::VectorXd kernel_column(const Eigen::MatrixX2d& u, const EllipticKernel& k) {
+  const double c = std::cos(k.theta), s = std::sin(k.theta);
+  const Eigen::ArrayXd dx = u.col(0).array() - k.center.x();
+  const Eigen::ArrayXd dy = u.col(1).array() - k.center.y();
+  const Eigen::ArrayXd p = (c * dx + s * dy) / (k.aspect * k.sigma);
+  const Eigen::ArrayXd q = (-s * dx + c * dy) * (k.aspect / k.sigma);
+  return (-0.5 * (p * p + q * q)).exp().matrix();
+}
+
+Eigen::MatrixXd kernel_matrix(const Eigen::MatrixX2d& u, const std::vector<EllipticKernel>& ks) {
+  Eigen::MatrixXd k(u.rows(), static_cast<Eigen::Index>(ks.size()));
+  for (std::size_t i = 0; i < ks.size(); ++i) k.col(static_cast<Eigen::Index>(i)) = kernel_column(u, ks[i]);
+  return k;
+}
+
+struct LinearFit {
+  Eigen::MatrixX2d alpha;  // m × 2
+  Eigen::Matrix<double, 3, 2> affine;  // rows: M column x, M column y, ε  (d ≈ [x y 1] β)
+  Eigen::MatrixX2d residual;  // d − F(u), n × 2
+};
+
+// Weights and affine part for fixed kernels: the ridge-regularised weighted least squares of
+// Eq. 8 with the affine part solved jointly, min Σ_j w_j ‖Φ_j β − d_j‖² + λ Σ_i ‖α_i‖²,
+// through the normal equations (Φᵀ W Φ + Λ) β = Φᵀ W d and an LDLᵀ (Cholesky) factorisation.
+// A tiny ridge on the affine block keeps the system definite for collinear anchors; if the
+// factorisation still fails, column-pivoting QR of the stacked system gives the basic solution.
+LinearFit solve_linear(const Data& data, const Eigen::MatrixXd& k, const Eigen::VectorXd& w,
+                       double lambda) {
+  const Eigen::Index n = data.u.rows(), m = k.cols();
+  Eigen::MatrixXd phi(n, m + 3);
+  phi.leftCols(m) = k;
+  phi.col(m) = data.u.col(0);
+  phi.col(m + 1) = data.u.col(1);
+  phi.col(m + 2).setOnes();
+  const Eigen::MatrixXd wphi = w.asDiagonal() * phi;
+  Eigen::MatrixXd normal = phi.transpose() * wphi;
+  const Eigen::MatrixXd rhs = wphi.transpose() * data.d;
+  const double tiny = 1e-12 * std::max(1e-300, normal.diagonal().maxCoeff());
+  normal.diagonal().head(m).array() += lambda + tiny;
+  normal.diagonal().tail(3).array() += tiny;
+  Eigen::MatrixXd beta = normal.ldlt().solve(rhs);
+  if (!beta.allFinite()) {
+    Eigen::MatrixXd stacked = Eigen::MatrixXd::Zero(n + m, m + 3);
+    Eigen::MatrixXd target = Eigen::MatrixXd::Zero(n + m, 2);
+    const Eigen::VectorXd sw = w.cwiseSqrt();
+    stacked.topRows(n) = sw.asDiagonal() * phi;
+    target.topRows(n) = sw.asDiagonal() * data.d;
+    stacked.bottomLeftCorner(m, m).diagonal().setConstant(std::sqrt(lambda));
+    beta = stacked.colPivHouseholderQr().solve(target);
+  }
+  CHARANIM_ASSERT(beta.allFinite());
+  LinearFit fit;
+  fit.alpha = beta.topRows(m);
+  fit.affine = beta.bottomRows(3);
+  fit.residual = data.d - phi * beta;
+  return fit;
+}
+
+double weighted_rms(const Eigen::MatrixX2d& r, const Eigen::VectorXd& w) {
+  const double sw = w.sum();
+  return sw > 0 ? std::sqrt((w.asDiagonal() * r.rowwise().squaredNorm()).sum() / sw) : 0.0;
+}
+
+// Orientation of the anchors around p (Gaussian-weighted covariance, radius `radius`): the
+// major axis of the local distribution is the contour direction (paper Fig. 5). Returns
+// (θ, a) with a = (λ_major / λ_minor)^¼, since an ERBF has standard deviations σa and σ/a.
+std::pair<double, double> local_orientation(const Data& data, const Eigen::Vector2d& p,
+                                            double radius, double max_aspect) {
+  const Eigen::ArrayXd g =
+      (-(data.u.rowwise() - p.transpose()).rowwise().squaredNorm().array() / (2 * radius * radius))
+          .exp() * data.w.array();
+  const double total = g.sum();
+  if (total <= 1e-12) return {0.0, 1.0};
+  const Eigen::Vector2d mean = (data.u.transpose() * g.matrix()) / total;
+  const Eigen::MatrixX2d c = data.u.rowwise() - mean.transpose();
+  const Eigen::Matrix2d cov = c.transpose() * g.matrix().asDiagonal() * c / total;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cov);
+  const Eigen::Vector2d major = eig.eigenvectors().col(1);
+  const double l0 = std::max(eig.eigenvalues()(0), 1e-12 * std::max(1e-300, eig.eigenvalues()(1)));
+  const double aspect = std::pow(std::max(eig.eigenvalues()(1), 1e-300) / l0, 0.25);
+  return {std::atan2(major.y(), major.x()), std::clamp(aspect, 1.0, max_aspect)};
+}
+
+struct Greedy {
+  std::vector<EllipticKernel> kernels;
+  Eigen::MatrixXd k;         // n × m kernel matrix of `kernels`
+  LinearFit fit;             // for the current kernels
+  std::vector<double> held_out_rms;  // after 0, 1, … kernels (when a hold-out is given)
+};
+
+// IRLS weight ρ'(s) of the robust loss at squared residual s (iteratively reweighted linear solves).
+double loss_weight(const ErbfOptions& options, double scale, double s) {
+  const double a = options.loss_scale / scale;
+  switch (options.loss) {
+    case RobustLoss::none: return 1.0;
+    case RobustLoss::huber: return s <= a * a ? 1.0 : a / std::sqrt(s);
+    case RobustLoss::cauchy: return 1.0 / (1.0 + s / (a * a));
+  }
+  return 1.0;
+}
+
+// solve_linear() under the robust loss: a few iteratively reweighted least-squares rounds with
+// weights w ρ'(‖r‖²), so that outlier anchors neither pull the weights nor attract kernels.
+LinearFit solve_robust(const Data& data, const Eigen::MatrixXd& k, const Eigen::VectorXd& w,
+                       double lambda, const ErbfOptions& options, Eigen::VectorXd* effective) {
+  LinearFit fit = solve_linear(data, k, w, lambda);
+  Eigen::VectorXd we = w;
+  if (options.loss != RobustLoss::none) {
+    for (int round = 0; round < 4; ++round) {
+      for (Eigen::Index j = 0; j < w.size(); ++j)
+        we(j) = w(j) * loss_weight(options, data.scale, fit.residual.row(j).squaredNorm());
+      fit = solve_linear(data, k, we, lambda);
+    }
+  }
+  if (effective) *effective = we;
+  return fit;
+}
+
+// Adds kernels one at a time (until `count`, or until `stop` says so) where the residual is
+// largest. Candidates: the anchors with the largest weighted residual (at most four, apart
+// from each other) × a few scales × (circular, along the local contour, twice as long); the
+// candidate with the largest least-squares gain (φᵀWr)² / (φᵀWφ + λ) summed over x and y is
+// added, then all weights and the affine part are re-solved (Eq. 8).
+Greedy place_kernels(const Data& data, const Eigen::VectorXd& w, int count, bool elliptic,
+                     const ErbfOptions& options, double lambda, const Eigen::VectorXd* held_out,
+                     int patience) {
+  Greedy g;
+  g.k.resize(data.u.rows(), 0);
+  Eigen::VectorXd we = w;  // w times the robust loss's IRLS weights
+  g.fit = solve_robust(data, g.k, w, lambda, options, &we);
+  auto held_rms = [&] { return weighted_rms(g.fit.residual, *held_out); };
+  if (held_out) g.held_out_rms.push_back(held_rms());
+  const double scales[] = {0.04, 0.08, 0.16, 0.32};
+  const double max_initial_aspect = std::min(4.0, options.max_aspect);
+  int stale = 0;
+  for (int added = 0; added < count; ++added) {
+    // Candidate positions: largest w‖r‖², at least 0.05 × extent apart.
+    const Eigen::VectorXd energy = we.cwiseProduct(g.fit.residual.rowwise().squaredNorm());
+    if (energy.maxCoeff() <= 0) break;
+    std::vector<Eigen::Index> order(static_cast<std::size_t>(energy.size()));
+    std::iota(order.begin(), order.end(), Eigen::Index{0});
+    std::stable_sort(order.begin(), order.end(),
+                     [&](Eigen::Index a, Eigen::Index b) { return energy(a) > energy(b); });
+    std::vector<Eigen::Vector2d> positions;
+    for (Eigen::Index j : order) {
+      if (energy(j) <= 0 || positions.size() >= 4) break;
+      const Eigen::Vector2d p = data.u.row(j).transpose();
+      bool apart = true;
+      for (const auto& q : positions) apart = apart && (p - q).norm() >= 0.05;
+      if (apart) positions.push_back(p);
+    }
+    const Eigen::MatrixX2d wr = we.asDiagonal() * g.fit.residual;
+    double best_gain = -1;
+    EllipticKernel best;
+    Eigen::VectorXd best_col;
+    for (const Eigen::Vector2d& p : positions) {
+      for (double scale : scales) {
+        const double sigma = std::clamp(scale, options.min_sigma, options.max_sigma);
+        std::vector<std::pair<double, double>> shapes = {{0.0, 1.0}};
+        if (elliptic) {
+          const auto [theta, aspect] = local_orientation(data, p, 2 * sigma, max_initial_aspect);
+          if (aspect > 1.05) shapes.push_back({theta, aspect});
+          shapes.push_back({theta, std::min(max_initial_aspect, 2 * aspect)});
+        }
+        for (const auto& [theta, aspect] : shapes) {
+          EllipticKernel cand{p, theta, sigma, aspect};
+          const Eigen::VectorXd col = kernel_column(data.u, cand);
+          const double denom = col.dot(we.cwiseProduct(col)) + lambda;
+          if (denom <= 0) continue;
+          const double gain = (col.transpose() * wr).squaredNorm() / denom;
+          if (gain > best_gain) {
+            best_gain = gain;
+            best = cand;
+            best_col = col;
+          }
+        }
+      }
+    }
+    if (best_gain <= 0) break;
+    g.kernels.push_back(best);
+    g.k.conservativeResize(Eigen::NoChange, g.k.cols() + 1);
+    g.k.rightCols(1) = best_col;
+    g.fit = solve_robust(data, g.k, w, lambda, options, &we);
+    if (held_out) {
+      const double prev = g.held_out_rms.back();
+      const double now = held_rms();
+      g.held_out_rms.push_back(now);
+      stale = now > (1 - options.min_gain) * prev ? stale + 1 : 0;
+      if (stale >= patience) break;
+      if (weighted_rms(g.fit.residual, w) * data.scale <= options.target_rms_px) break;
+    }
+  }
+  return g;
+}
+
+// ---- Joint refinement (Levenberg–Marquardt, Ceres) -------------------------------------------
+
+// Parameter blocks of kernel i: centre (v_x, v_y), log σ, orientation (θ, log a) — elliptic
+// only — and weight α_i; then one affine block (M_00, M_01, ε_x, M_10, M_11, ε_y).
+struct Parameters {
+  int m = 0;
+  bool elliptic = true;
+  std::vector<double> kernel;  // 7 per kernel: v_x, v_y, log σ, θ, log a, α_x, α_y
+  double affine[6] = {0, 0, 0, 0, 0, 0};
+  double* centre(int i) { return &kernel[7 * i]; }
+  double* log_sigma(int i) { return &kernel[7 * i + 2]; }
+  double* orient(int i) { return &kernel[7 * i + 3]; }
+  double* alpha(int i) { return &kernel[7 * i + 5]; }
+  const double* get(int i) const { return &kernel[7 * i]; }
+  EllipticKernel kernel_at(int i) const {
+    const double* p = get(i);
+    return EllipticKernel{{p[0], p[1]}, p[3], std::exp(p[2]), std::exp(p[4])};
+  }
+};
+
+// Residuals of a chunk of anchors: for anchor j, √w_j (F(u_j) − d_j) (2 values), with the
+// analytic Jacobian of every block (kernel_jet gives ∂k/∂(v, log σ, θ, log a); ∂F/∂α_i = k_i I;
+// ∂F/∂affine = [u 1] per row). Anchors are grouped in chunks so that Ceres sees few residual
+// blocks (its per-block overhead dominates otherwise).
+//
+// A robust loss ρ is folded in exactly, per anchor: with s = ‖r‖², the residual becomes
+// r̃ = g(s) r with g = √(ρ(s)/s), so that ‖r̃‖² = ρ(s) (the cost Levenberg–Marquardt accepts or
+// rejects steps on is the robust cost itself), and its Jacobian is the exact derivative
+// J̃ = (g I + 2 g'(s) r rᵀ) J, g' = (ρ'(s) s − ρ(s)) / (2 s² g).
+class ChunkCost final : public ceres::CostFunction {
+ public:
+  ChunkCost(Eigen::MatrixX2d u, Eigen::MatrixX2d d, Eigen::VectorXd sqrt_w, int m, bool elliptic,
+            std::shared_ptr<const ceres::LossFunction> loss)
+      : u_(std::move(u)), d_(std::move(d)), sqrt_w_(std::move(sqrt_w)), m_(m), elliptic_(elliptic),
+        loss_(std::move(loss)) {
+    set_num_residuals(static_cast<int>(2 * u_.rows()));
+    for (int i = 0; i < m; ++i) {
+      mutable_parameter_block_sizes()->push_back(2);
+      mutable_parameter_block_sizes()->push_back(1);
+      if (elliptic) mutable_parameter_block_sizes()->push_back(2);
+      mutable_parameter_block_sizes()->push_back(2);
+    }
+    mutable_parameter_block_sizes()->push_back(6);
+  }
+
+  bool Evaluate(double const* const* p, double* residuals, double** jacobians) const override {
+    const int stride = elliptic_ ? 4 : 3;
+    const int blocks = m_ * stride + 1;
+    const Eigen::Index count = u_.rows();
+    const double* aff = p[m_ * stride];
+    std::vector<EllipticKernel> ks(static_cast<std::size_t>(m_));
+    for (int i = 0; i < m_; ++i) {
+      const double* centre = p[i * stride];
+      const double* orient = elliptic_ ? p[i * stride + 2] : nullptr;
+      ks[static_cast<std::size_t>(i)] = EllipticKernel{{centre[0], centre[1]},
+                                                       orient ? orient[0] : 0.0,
+                                                       std::exp(p[i * stride + 1][0]),
+                                                       orient ? std::exp(orient[1]) : 1.0};
+    }
+    for (Eigen::Index j = 0; j < count; ++j) {
+      const Eigen::Vector2d u = u_.row(j).transpose();
+      const double sw = sqrt_w_(j);
+      const int r0 = static_cast<int>(2 * j), r1 = r0 + 1;
+      double f0 = aff[0] * u.x() + aff[1] * u.y() + aff[2] - d_(j, 0);
+      double f1 = aff[3] * u.x() + aff[4] * u.y() + aff[5] - d_(j, 1);
+      for (int i = 0; i < m_; ++i) {
+        const double* alpha = p[i * stride + stride - 1];
+        const KernelJet jet = kernel_jet(ks[static_cast<std::size_t>(i)], u);
+        f0 += alpha[0] * jet.value;
+        f1 += alpha[1] * jet.value;
+        if (!jacobians) continue;
+        const double s0 = sw * alpha[0], s1 = sw * alpha[1];
+        if (double* jc = jacobians[i * stride]) {  // (2·count) × 2, row-major
+          jc[2 * r0] = s0 * jet.d_params(0);
+          jc[2 * r0 + 1] = s0 * jet.d_params(1);
+          jc[2 * r1] = s1 * jet.d_params(0);
+          jc[2 * r1 + 1] = s1 * jet.d_params(1);
+        }
+        if (double* jc = jacobians[i * stride + 1]) {  // (2·count) × 1
+          jc[r0] = s0 * jet.d_params(2);
+          jc[r1] = s1 * jet.d_params(2);
+        }
+        if (elliptic_) {
+          if (double* jc = jacobians[i * stride + 2]) {  // (2·count) × 2
+            jc[2 * r0] = s0 * jet.d_params(3);
+            jc[2 * r0 + 1] = s0 * jet.d_params(4);
+            jc[2 * r1] = s1 * jet.d_params(3);
+            jc[2 * r1 + 1] = s1 * jet.d_params(4);
+          }
+        }
+        if (double* jc = jacobians[i * stride + stride - 1]) {  // (2·count) × 2
+          jc[2 * r0] = sw * jet.value;
+          jc[2 * r0 + 1] = 0;
+          jc[2 * r1] = 0;
+          jc[2 * r1 + 1] = sw * jet.value;
+        }
+      }
+      double e0 = sw * f0, e1 = sw * f1;
+      if (jacobians && jacobians[m_ * stride]) {
+        double* jc = jacobians[m_ * stride];  // (2·count) × 6
+        const double row0[6] = {u.x(), u.y(), 1, 0, 0, 0};
+        const double row1[6] = {0, 0, 0, u.x(), u.y(), 1};
+        for (int c = 0; c < 6; ++c) {
+          jc[6 * r0 + c] = sw * row0[c];
+          jc[6 * r1 + c] = sw * row1[c];
+        }
+      }
+      if (loss_) {
+        const double sq = e0 * e0 + e1 * e1;
+        double rho[3];
+        loss_->Evaluate(sq, rho);
+        double g = 1, dg = 0;
+        if (sq > 1e-30) {
+          g = std::sqrt(rho[0] / sq);
+          dg = (rho[1] * sq - rho[0]) / (2 * sq * sq * g);
+        } else {
+          dg = rho[2] / 4;  // ρ(s) ≈ s + ρ''(0) s²/2 near 0
+        }
+        if (jacobians) {
+          // Row pair (r0, r1) of every block: J̃ = (g I + 2 g' r rᵀ) J.
+          const double a00 = g + 2 * dg * e0 * e0, a01 = 2 * dg * e0 * e1, a11 = g + 2 * dg * e1 * e1;
+          for (int b = 0; b < blocks; ++b) {
+            double* jc = jacobians[b];
+            if (!jc) continue;
+            const int size = parameter_block_sizes()[static_cast<std::size_t>(b)];
+            for (int c = 0; c < size; ++c) {
+              const double x0 = jc[size * r0 + c], x1 = jc[size * r1 + c];
+              jc[size * r0 + c] = a00 * x0 + a01 * x1;
+              jc[size * r1 + c] = a01 * x0 + a11 * x1;
+            }
+          }
+        }
+        e0 *= g;
+        e1 *= g;
+      }
+      residuals[r0] = e0;
+      residuals[r1] = e1;
+    }
+    return true;
+  }
+
+ private:
+  Eigen::MatrixX2d u_, d_;
+  Eigen::VectorXd sqrt_w_;
+  int m_;
+  bool elliptic_;
+  std::shared_ptr<const ceres::LossFunction> loss_;
+};
+
+// The ridge of Eq. 8 kept during refinement: √λ α_i.
+class RidgeCost final : public ceres::SizedCostFunction<2, 2> {
+ public:
+  explicit RidgeCost(double sqrt_lambda) : s_(sqrt_lambda) {}
+  bool Evaluate(double const* const* p, double* r, double** j) const override {
+    r[0] = s_ * p[0][0];
+    r[1] = s_ * p[0][1];
+    if (j && j[0]) {
+      j[0][0] = s_;
+      j[0][1] = 0;
+      j[0][2] = 0;
+      j[0][3] = s_;
+    }
+    return true;
+  }
+
+ private:
+  double s_;
+};
+
+// Penalty κ · (distance of x[index] outside [lo, hi]) — zero inside the limits.
+class LimitCost final : public ceres::CostFunction {
+ public:
+  // The block holds index + 1 values (log σ: index 0 of 1; orientation: log a is index 1 of 2).
+  LimitCost(double lo, double hi, double stiffness, int index = 0)
+      : lo_(lo), hi_(hi), k_(stiffness), index_(index) {
+    set_num_residuals(1);
+    mutable_parameter_block_sizes()->push_back(index + 1);
+  }
+  bool Evaluate(double const* const* p, double* r, double** j) const override {
+    const double x = p[0][index_];
+    const double out = x > hi_ ? x - hi_ : (x < lo_ ? x - lo_ : 0.0);
+    r[0] = k_ * out;
+    if (j && j[0]) {
+      const int size = parameter_block_sizes()[0];
+      for (int c = 0; c < size; ++c) j[0][c] = 0;
+      j[0][index_] = out != 0.0 ? k_ : 0.0;
+    }
+    return true;
+  }
+
+ private:
+  double lo_, hi_, k_;
+  int index_;
+};
+
+std::shared_ptr<const ceres::LossFunction> make_loss(RobustLoss loss, double a) {
+  switch (loss) {
+    case RobustLoss::none: return nullptr;
+    case RobustLoss::huber: return std::make_shared<ceres::HuberLoss>(a);
+    case RobustLoss::cauchy: return std::make_shared<ceres::CauchyLoss>(a);
+  }
+  return nullptr;
+}
+
+struct RefineResult {
+  ceres::Solver::Summary summary;
+  bool ran = false;
+};
+
+RefineResult refine(const Data& data, const std::vector<Eigen::Index>& rows, Parameters& params,
+                    const ErbfOptions& options, double lambda) {
+  RefineResult result;
+  ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  const int m = params.m;
+  std::vector<double*> blocks;
+  for (int i = 0; i < m; ++i) {
+    blocks.push_back(params.centre(i));
+    blocks.push_back(params.log_sigma(i));
+    if (params.elliptic) blocks.push_back(params.orient(i));
+    blocks.push_back(params.alpha(i));
+  }
+  blocks.push_back(params.affine);
+  std::vector<Eigen::Index> used;
+  for (Eigen::Index j : rows)
+    if (data.w(j) > 0) used.push_back(j);
+  const auto loss = make_loss(options.loss, options.loss_scale / data.scale);
+  constexpr std::size_t kChunk = 32;
+  for (std::size_t start = 0; start < used.size(); start += kChunk) {
+    const std::size_t count = std::min(kChunk, used.size() - start);
+    Eigen::MatrixX2d u(count, 2), d(count, 2);
+    Eigen::VectorXd sw(count);
+    for (std::size_t c = 0; c < count; ++c) {
+      const Eigen::Index j = used[start + c];
+      u.row(c) = data.u.row(j);
+      d.row(c) = data.d.row(j);
+      sw(c) = std::sqrt(data.w(j));
+    }
+    problem.AddResidualBlock(new ChunkCost(u, d, sw, m, params.elliptic, loss), nullptr, blocks);
+  }
+  if (lambda > 0)
+    for (int i = 0; i < m; ++i) problem.AddResidualBlock(new RidgeCost(std::sqrt(lambda)), nullptr, params.alpha(i));
+  // Limits as stiff penalties rather than hard bounds (Ceres handles bounds with a projected
+  // line search that costs extra Jacobian evaluations): σ within [min_sigma, max_sigma] ×
+  // extent, a within [1/max_aspect, max_aspect]. Inside the limits the penalty is zero.
+  double total_w = 0;
+  for (Eigen::Index j : used) total_w += data.w(j);
+  const double stiffness = 10 * std::sqrt(std::max(total_w, 1e-12));
+  const double log_a = std::log(options.max_aspect);
+  for (int i = 0; i < m; ++i) {
+    problem.AddResidualBlock(new LimitCost(std::log(options.min_sigma), std::log(options.max_sigma), stiffness),
+                             nullptr, params.log_sigma(i));
+    if (params.elliptic) {
+      problem.AddResidualBlock(new LimitCost(-log_a, log_a, stiffness, 1), nullptr, params.orient(i));
+    }
+  }
+  ceres::Solver::Options solver;
+  solver.minimizer_type = ceres::TRUST_REGION;
+  solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  solver.max_num_iterations = options.max_iterations;
+  solver.function_tolerance = 1e-6;
+  solver.gradient_tolerance = 1e-12;
+  solver.parameter_tolerance = 1e-9;
+  solver.num_threads = 1;  // same input, same bytes out
+  solver.logging_type = ceres::SILENT;
+  solver.minimizer_progress_to_stdout = false;
+  ceres::Solve(solver, &problem, &result.summary);
+  result.ran = true;
+  return result;
+}
+
+// Anchors for refinement: all, or every k-th in input order (contour anchors come in contour
+// order, so this keeps them evenly spread along each contour).
+std::vector<Eigen::Index> refinement_rows(const Data& data, int limit) {
+  std::vector<Eigen::Index> rows;
+  const Eigen::Index n = data.u.rows();
+  const Eigen::Index stride = (limit <= 0 || n <= limit) ? 1 : (n + limit - 1) / limit;
+  for (Eigen::Index j = 0; j < n; j += stride) rows.push_back(j);
+  return rows;
+}
+
+}  // namespace
+
+std::unique_ptr<ceres::CostFunction> make_erbf_anchor_cost(const Eigen::MatrixX2d& u,
+                                                           const Eigen::MatrixX2d& d,
+                                                           const Eigen::VectorXd& sqrt_w,
+                                                           int kernels, bool elliptic,
+                                                           RobustLoss loss, double loss_scale) {
+  return std::make_unique<ChunkCost>(u, d, sqrt_w, kernels, elliptic, make_loss(loss, loss_scale));
+}
+
+ErbfField fit_erbf(const Anchors& anchors, const ErbfOptions& options, FitSummary* summary) {
+  ensure_valid(options);
+  const Eigen::Index n = anchors.size();
+  if (n == 0) throw Error(ErrorCode::nothing_to_animate, "no anchors to fit a displacement field to");
+  if (anchors.to.rows() != n || anchors.weight.size() != n)
+    throw Error(ErrorCode::internal, "anchors: from, to and weight differ in length");
+  if (!anchors.from.allFinite() || !anchors.to.allFinite() || !anchors.weight.allFinite())
+    throw Error(ErrorCode::nothing_to_animate,
+                "anchors contain NaN or infinite coordinates or weights: cannot fit a field");
+  if ((anchors.weight.array() < 0).any() || anchors.weight.sum() <= 0)
+    throw Error(ErrorCode::nothing_to_animate, "anchor weights must be ≥ 0 and not all zero");
+
+  const bool elliptic = options.shape == KernelShape::elliptic;
+  const Data data = normalise(anchors);
+  const double lambda = options.ridge * data.w.sum();
+  std::ostringstream message;
+
+  // Cap the kernel count so that parameters never outnumber the residuals.
+  const Eigen::Index used = (data.w.array() > 0).count();
+  const int per_kernel = elliptic ? 7 : 5;
+  const int cap = static_cast<int>(std::max<Eigen::Index>(0, (2 * used - 6) / per_kernel));
+  int m = options.kernels;
+  if (m == 0) {
+    // Model order by residual analysis: greedy placement on 4 of every 5 anchors, held-out rms
+    // on the fifth; keep adding while a kernel lowers it by ≥ min_gain (two misses in a row
+    // stop), then take the count after the last kernel that did.
+    const int limit = std::min(options.max_kernels, cap);
+    if (used >= 20 && limit > 0) {
+      Eigen::VectorXd train = data.w, held = data.w;
+      for (Eigen::Index j = 0; j < n; ++j) (j % 5 == 4 ? train : held)(j) = 0;
+      const Greedy g = place_kernels(data, train, limit, elliptic, options, lambda * 0.8, &held, 2);
+      m = 0;
+      for (std::size_t i = 1; i < g.held_out_rms.size(); ++i)
+        if (g.held_out_rms[i] <= (1 - options.min_gain) * g.held_out_rms[i - 1]) m = static_cast<int>(i);
+      message << "kernel count " << m << " chosen by held-out residual; ";
+    } else {
+      m = limit;
+    }
+  } else if (m > cap) {
+    message << "kernel count capped at " << cap << " (only " << used << " anchors); ";
+    m = cap;
+  }
+
+  // Greedy placement and linear weights on all anchors.
+  Greedy g = place_kernels(data, data.w, m, elliptic, options, lambda, nullptr, 0);
+  m = static_cast<int>(g.kernels.size());
+  Parameters params;
+  params.m = m;
+  params.elliptic = elliptic;
+  params.kernel.resize(static_cast<std::size_t>(7 * m));
+  auto load = [&](const LinearFit& fit) {
+    for (int i = 0; i < m; ++i) {
+      params.alpha(i)[0] = fit.alpha(i, 0);
+      params.alpha(i)[1] = fit.alpha(i, 1);
+    }
+    params.affine[0] = fit.affine(0, 0);
+    params.affine[1] = fit.affine(1, 0);
+    params.affine[2] = fit.affine(2, 0);
+    params.affine[3] = fit.affine(0, 1);
+    params.affine[4] = fit.affine(1, 1);
+    params.affine[5] = fit.affine(2, 1);
+  };
+  for (int i = 0; i < m; ++i) {
+    const EllipticKernel& k = g.kernels[static_cast<std::size_t>(i)];
+    params.centre(i)[0] = k.center.x();
+    params.centre(i)[1] = k.center.y();
+    params.log_sigma(i)[0] = std::log(k.sigma);
+    params.orient(i)[0] = elliptic ? k.theta : 0.0;
+    params.orient(i)[1] = elliptic ? std::log(k.aspect) : 0.0;
+  }
+  load(g.fit);
+  auto cost_of = [&](const Eigen::MatrixX2d& r) {
+    double c = 0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double s = r.row(j).squaredNorm();
+      double rho = s;
+      const double a = options.loss_scale / data.scale;
+      if (options.loss == RobustLoss::huber) rho = s <= a * a ? s : 2 * a * std::sqrt(s) - a * a;
+      if (options.loss == RobustLoss::cauchy) rho = a * a * std::log1p(s / (a * a));
+      c += data.w(j) * rho;
+    }
+    double ridge = 0;
+    for (int i = 0; i < m; ++i) ridge += lambda * (params.alpha(i)[0] * params.alpha(i)[0] + params.alpha(i)[1] * params.alpha(i)[1]);
+    return 0.5 * (c + ridge) * data.scale * data.scale;
+  };
+  const double initial_cost = cost_of(g.fit.residual);
+
+  bool converged = true;
+  int iterations = 0;
+  if (m > 0 && options.max_iterations > 0) {
+    const std::vector<Eigen::Index> rows = refinement_rows(data, options.refine_anchors);
+    const RefineResult r = refine(data, rows, params, options, lambda * static_cast<double>(rows.size()) / static_cast<double>(n));
+    converged = r.summary.termination_type == ceres::CONVERGENCE;
+    iterations = static_cast<int>(r.summary.iterations.size()) - 1;
+    message << "Levenberg–Marquardt: " << ceres::TerminationTypeToString(r.summary.termination_type);
+    if (rows.size() < static_cast<std::size_t>(n)) {
+      // Refined on a subset: re-solve weights and affine part on all anchors (Eq. 8), with the
+      // robust loss's IRLS weights if one is used.
+      std::vector<EllipticKernel> ks;
+      for (int i = 0; i < m; ++i) ks.push_back(params.kernel_at(i));
+      const Eigen::MatrixXd k = kernel_matrix(data.u, ks);
+      Eigen::VectorXd w = data.w;
+      if (options.loss != RobustLoss::none) {
+        Eigen::MatrixX2d pred = k * Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 7, Eigen::RowMajor>>(params.kernel.data(), m, 7).rightCols<2>();
+        pred.col(0) += data.u * Eigen::Vector2d(params.affine[0], params.affine[1]) + Eigen::VectorXd::Constant(n, params.affine[2]);
+        pred.col(1) += data.u * Eigen::Vector2d(params.affine[3], params.affine[4]) + Eigen::VectorXd::Constant(n, params.affine[5]);
+        for (Eigen::Index j = 0; j < n; ++j)
+          w(j) *= loss_weight(options, data.scale, (pred.row(j) - data.d.row(j)).squaredNorm());
+      }
+      load(solve_linear(data, k, w, lambda));
+      message << ", refined on " << rows.size() << " of " << n << " anchors";
+    }
+  } else {
+    message << (m == 0 ? "affine least squares, no kernels" : "linear least squares only (max_iterations = 0)");
+  }
+
+  // Back to pixels: u = centre + scale u', d = scale d'.
+  std::vector<EllipticKernel> kernels;
+  Eigen::MatrixX2d weights(m, 2);
+  for (int i = 0; i < m; ++i) {
+    EllipticKernel k = params.kernel_at(i);
+    if (!elliptic) {
+      k.theta = 0;
+      k.aspect = 1;
+    }
+    k.center = data.centre + data.scale * k.center;
+    k.sigma *= data.scale;
+    kernels.push_back(k);
+    weights(i, 0) = data.scale * params.alpha(i)[0];
+    weights(i, 1) = data.scale * params.alpha(i)[1];
+  }
+  Eigen::Matrix2d linear;
+  linear << params.affine[0], params.affine[1], params.affine[3], params.affine[4];
+  const Eigen::Vector2d offset =
+      data.scale * Eigen::Vector2d(params.affine[2], params.affine[5]) - linear * data.centre;
+  ErbfField field(std::move(kernels), weights, linear, offset);
+  CHARANIM_ASSERT(field.weights().allFinite() && field.linear().allFinite() && field.offset().allFinite());
+
+  if (summary) {
+    const Eigen::MatrixX2d r = anchors.displacement() - field.evaluate(anchors.from);
+    summary->method = to_string(options.shape);
+    summary->kernels = m;
+    summary->converged = converged;
+    summary->iterations = iterations;
+    summary->initial_cost = initial_cost;
+    summary->final_cost = cost_of(r / data.scale);
+    summary->rms_px = std::sqrt(r.squaredNorm() / static_cast<double>(n));
+    summary->message = message.str();
+  }
+  return field;
+}
+
+}  // namespace charanim
