@@ -1,1 +1,1 @@
-target_sources(charanim PRIVATE contour.cpp)
+target_sources(charanim PRIVATE contour.cpp curvature.cpp)

@@ -5,10 +5,19 @@
 // Every assignment of A's blocks to distinct B candidates (or to "unmatched") is scored by
 //   appearance: descriptor distance (in mirror mode the smaller of the direct distance and the
 //               distance to the mirrored B patch, so that a feature can find its mirrored twin),
-//   structure:  how much the pairwise offsets between matched blocks change from A to B,
+//   structure:  how much the pairwise offsets between matched blocks change from A to B: the
+//               mean over matched pairs (i, k) of min(1, ‖(b_l − b_j) − (a_k − a_i)‖ / max(‖a_k − a_i‖, 1 px)),
 //   path:       the length of each block's move (short paths are preferred),
 //   crossing:   a large penalty for two matched blocks whose straight paths cross,
-// and the cheapest assignment is found by exhaustive search (five blocks make that cheap).
+//   orientation: the fraction of triangles of matched blocks whose orientation flips from A to
+//               B (nearly collinear ones skipped). Pairwise offsets alone cannot tell a layout
+//               from its mirror image, and in mirror mode the mirrored layout is always on offer
+//               with perfect (mirrored) appearance: the reflection DESIGN forbids,
+// and the cheapest assignment is found by exhaustive search (five blocks make that cheap): each
+// A block is tried with each of its `candidates_per_block` best B candidates (by appearance +
+// path) and with "unmatched", pruned by a lower bound (the appearance, path, unmatched and
+// crossing terms only grow as blocks are assigned). The search visits at most
+// (candidates_per_block + 1)^|A| assignments: meant for a handful of A blocks.
 
 #include <optional>
 #include <string>
@@ -26,6 +35,11 @@ struct BlockMatchOptions {
   double crossing_penalty = 10.0;  // cost added per pair of crossing paths
   double unmatched_cost = 1.0;     // cost of leaving an A block unmatched
   double part_diagonal = 0;        // length that normalises path lengths (0 = from the blocks)
+  double orientation_weight = 2.0;  // weight of the fraction of matched-block triangles whose
+                                   // orientation flips (a reflection; see `orientation` above)
+  int candidates_per_block = 4;    // B candidates kept per A block before the exhaustive search:
+                                   // the best by appearance + path cost (keeps the search small
+                                   // when B lists many more blocks than A)
   std::optional<std::string> validate() const;
 };
 

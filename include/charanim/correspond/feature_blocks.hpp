@@ -32,7 +32,10 @@ struct FeatureBlock {
   int centre = 0;                   // sample index of the curvature extremum
   int first = 0;                    // first sample of the run (indices wrap around)
   int count = 0;                    // samples in the run
-  Eigen::Vector2d position = Eigen::Vector2d::Zero();  // the centre sample (x, y)
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();  // the curvature extremum (x, y): the
+                                    // centre sample moved along the contour by the parabolic
+                                    // vertex of |κ| (at most half a sample), so that positions
+                                    // do not snap to the sampling (sub-pixel block matching)
   double curvature = 0;             // κ at the centre (signed)
   double dissimilarity = 0;         // mean descriptor distance to neighbouring candidates
   double score = 0;                 // |κ| × dissimilarity

@@ -3,7 +3,10 @@
 // [14]), used as the appearance descriptor of contour feature blocks (paper §5.2).
 //
 // t_p(x), x = 0 … N−1, p = 0 … order, orthonormal: Σ_x t_p(x) t_q(x) = δ_pq, computed by the
-// stable three-term recurrence in p. Moments of an N×N patch f(y, x):
+// three-term recurrence in p for p ≤ 20 (orthonormal to < 1e-11 for every N ≤ 128). That
+// recurrence drifts at high orders (it diverges for the full set at N = 64), so rows p > 20 come
+// from the recurrence in x (Mukundan 2004) with one Gram–Schmidt clean-up: full sets are
+// orthonormal to ~1e-13 for every N ≤ 128 (tested). Moments of an N×N patch f(y, x):
 //   T_pq = Σ_x Σ_y t_p(x) t_q(y) f(y, x)   (p along x, q along y),
 // and the patch is recovered exactly from the full set (order = N − 1).
 // Mirror relation: t_p(N − 1 − x) = (−1)^p t_p(x), so the left–right flip of a patch has moments

@@ -1,1 +1,1 @@
-target_sources(charanim_tests PRIVATE contour_test.cpp)
+target_sources(charanim_tests PRIVATE contour_test.cpp curvature_test.cpp)
