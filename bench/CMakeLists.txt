@@ -1,7 +1,10 @@
 find_package(benchmark REQUIRED)
 # One program per hot path; each runs its baseline in the same binary so results are ratios.
-foreach(name render)
+foreach(name render extract)
   add_executable(${name}_benchmark ${name}_benchmark.cpp)
   target_link_libraries(${name}_benchmark PRIVATE charanim::charanim benchmark::benchmark)
   set_target_properties(${name}_benchmark PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
+# extract_benchmark reads real pictures from ../shared/data/masks.
+target_compile_definitions(extract_benchmark PRIVATE CHARANIM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+target_link_libraries(extract_benchmark PRIVATE opencv_imgcodecs)

@@ -1,5 +1,7 @@
 #include "animate_command.hpp"
 
+#include "extract_command.hpp"
+
 #include <atomic>
 #include <filesystem>
 #include <map>
@@ -110,6 +112,13 @@ CLI::App* setup_animate(CLI::App& app, AnimateCli& cli) {
       ->excludes(second)
       ->group(kPose);
 
+  cmd->add_option("--rect", cli.rect,
+                  "Rectangle x,y,w,h around the character (replaces the automatic box)")
+      ->group(kPose);
+  cmd->add_option("--mask", cli.mask,
+                  "Rough mask of the character (white = character), same size as INPUT")
+      ->excludes("--rect")
+      ->group(kPose);
   cmd->add_option("--kernels", cli.options.fit.kernels,
                   "Number of Gaussian kernels in each displacement field (0 = by residual analysis)")
       ->capture_default_str()
@@ -197,6 +206,8 @@ AnimateReport run_one(const AnimateCli& cli, const Job& job, Progress& progress)
 }  // namespace
 
 int run_animate(AnimateCli& cli) {
+  if (!cli.rect.empty()) cli.options.extract.hint_rect = parse_rect(cli.rect);
+  if (!cli.mask.empty()) cli.options.extract.hint_mask = read_hint_mask(cli.mask, cli.options.read);
   if (!cli.format.empty()) cli.options.format = parse_output_format(cli.format);
   if (cli.fps_option && cli.fps_option->count() > 0) cli.options.schedule.duration = 0;
   if (cli.part_option && cli.part_option->count() > 0) {

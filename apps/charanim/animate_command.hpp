@@ -17,6 +17,8 @@ struct AnimateCli {
   std::string report;
   std::string format;
   std::string part = "auto";
+  std::string rect;  // --rect x,y,w,h: seeds extraction
+  std::string mask;  // --mask MASK.png: seeds extraction
   std::string config;       // --config: loaded before the other flags are applied
   std::string save_config;  // --save-config
   int jobs = 1;             // -j: inputs animated at once in batch mode

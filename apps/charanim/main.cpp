@@ -15,6 +15,7 @@
 #include "charanim/io/atomic_file.hpp"
 #include "charanim/version.hpp"
 #include "animate_command.hpp"
+#include "extract_command.hpp"
 
 namespace charanim::cli {
 namespace {
@@ -52,6 +53,8 @@ int main(int argc, char** argv) {
   // Each subcommand: a setup_x that registers its flags and a run_x that calls the library.
   AnimateCli animate;
   CLI::App* animate_cmd = setup_animate(app, animate);
+  ExtractCli extract;
+  CLI::App* extract_cmd = setup_extract(app, extract);
 
   try {
     app.parse(argc, argv);
@@ -71,6 +74,7 @@ int main(int argc, char** argv) {
 
   try {
     if (animate_cmd->parsed()) return run_animate(animate);
+    if (extract_cmd->parsed()) return run_extract(extract);
     return static_cast<int>(ErrorCode::usage);
   } catch (const Error& e) {
     std::cerr << "charanim: " << one_line(e.what()) << "\n";

@@ -1,7 +1,9 @@
 #include "charanim/extract/extract.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <sstream>
 
 #include <opencv2/imgproc.hpp>
 
@@ -12,20 +14,47 @@
 namespace charanim {
 
 std::optional<std::string> ExtractOptions::validate() const {
-  return first_problem({check_range("working_size", working_size, 64, 4096),
-                        check_range("grabcut_iterations", grabcut_iterations, 1, 50),
-                        check_range("border_band", border_band, 0.001, 0.25),
-                        check_range("unlike_distance", unlike_distance, 1.0, 200.0),
-                        check_range("border_clusters", border_clusters, 1, 32),
-                        check_range("min_area_fraction", min_area_fraction, 0.0, 0.5)});
+  if (auto p = first_problem({check_range("working_size", working_size, 64, 4096),
+                              check_range("region_size", region_size, 32, 2048),
+                              check_range("split_depth", split_depth, 1, 4),
+                              check_range("box_padding", box_padding, 0.0, 0.5),
+                              check_range("uniform_stddev", uniform_stddev, 0.0, 128.0),
+                              chan_vese.validate(), regions.validate(), grabcut.validate(),
+                              soft.validate()}))
+    return p;
+  if (hint_rect && (hint_rect->width <= 0 || hint_rect->height <= 0 || hint_rect->x < 0 || hint_rect->y < 0))
+    return std::string("the rectangle must have x, y ≥ 0 and a positive width and height");
+  if (!hint_mask.empty() && hint_mask.type() != CV_8UC1) return std::string("the mask must be 8-bit grey");
+  if (hint_rect && !hint_mask.empty()) return std::string("give either a mask or a rectangle, not both");
+  return std::nullopt;
+}
+
+cv::Rect parse_rect(const std::string& text) {
+  std::istringstream s(text);
+  int v[4];
+  char comma = 0;
+  bool ok = static_cast<bool>(s >> v[0]);
+  for (int i = 1; ok && i < 4; ++i) ok = (s >> comma) && comma == ',' && (s >> v[i]);
+  std::string rest;
+  if (!ok || (s >> rest)) {
+    throw Error(ErrorCode::usage, "--rect must be x,y,w,h (four integers), got '" + text + "'");
+  }
+  if (v[0] < 0 || v[1] < 0 || v[2] <= 0 || v[3] <= 0) {
+    throw Error(ErrorCode::usage, "--rect needs x, y ≥ 0 and a positive width and height, got '" + text + "'");
+  }
+  return {v[0], v[1], v[2], v[3]};
 }
 
 namespace {
 
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
 cv::Rect bounding_box(const cv::Mat& alpha) {
-  cv::Mat inside = alpha >= 128;
   std::vector<cv::Point> points;
-  cv::findNonZero(inside, points);
+  cv::findNonZero(alpha >= 128, points);
   return points.empty() ? cv::Rect() : cv::boundingRect(points);
 }
 
@@ -37,37 +66,45 @@ Matte from_alpha(const Image& image) {
   return m;
 }
 
-// Foreground candidates: pixels whose Lab colour is far from every cluster of border colours.
-cv::Mat unlike_border(const cv::Mat& lab, const ExtractOptions& o) {
-  const int band = std::max(2, static_cast<int>(std::lround(o.border_band * std::min(lab.cols, lab.rows))));
-  cv::Mat border_mask(lab.size(), CV_8U, cv::Scalar(255));
-  border_mask(cv::Rect(band, band, std::max(0, lab.cols - 2 * band), std::max(0, lab.rows - 2 * band)))
-      .setTo(0);
-  std::vector<cv::Vec3f> samples;
-  for (int y = 0; y < lab.rows; ++y)
-    for (int x = 0; x < lab.cols; ++x)
-      if (border_mask.at<std::uint8_t>(y, x)) samples.push_back(lab.at<cv::Vec3f>(y, x));
-  const int k = std::min<int>(o.border_clusters, static_cast<int>(samples.size()));
-  cv::Mat labels, centres;
-  cv::kmeans(cv::Mat(samples).reshape(1), k, labels,
-             cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 20, 0.5), 2,
-             cv::KMEANS_PP_CENTERS, centres);
-  cv::Mat fg(lab.size(), CV_8U);
-  const float limit2 = static_cast<float>(o.unlike_distance * o.unlike_distance);
-  for (int y = 0; y < lab.rows; ++y) {
-    for (int x = 0; x < lab.cols; ++x) {
-      const cv::Vec3f p = lab.at<cv::Vec3f>(y, x);
-      float best = 1e30f;
-      for (int c = 0; c < centres.rows; ++c) {
-        const float* q = centres.ptr<float>(c);
-        const float d = (p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) +
-                        (p[2] - q[2]) * (p[2] - q[2]);
-        best = std::min(best, d);
-      }
-      fg.at<std::uint8_t>(y, x) = best > limit2 ? 255 : 0;
-    }
-  }
-  return fg;
+cv::Mat resized(const cv::Mat& bgr, double scale) {
+  if (scale >= 1.0) return bgr.clone();
+  cv::Mat out;
+  cv::resize(bgr, out, cv::Size(std::max(1, static_cast<int>(std::lround(bgr.cols * scale))),
+                                std::max(1, static_cast<int>(std::lround(bgr.rows * scale)))),
+             0, 0, cv::INTER_AREA);
+  return out;
+}
+
+// Chan–Vese data: Lab scaled to about [0,1] per channel, lightly smoothed against texture.
+cv::Mat chan_vese_data(const cv::Mat& bgr) {
+  cv::Mat f, lab;
+  bgr.convertTo(f, CV_32F, 1.0 / 255.0);
+  cv::cvtColor(f, lab, cv::COLOR_BGR2Lab);
+  std::vector<cv::Mat> ch;
+  cv::split(lab, ch);
+  ch[0] *= 1.0 / 100.0;
+  ch[1] = (ch[1] + 128.0) * (1.0 / 255.0);
+  ch[2] = (ch[2] + 128.0) * (1.0 / 255.0);
+  cv::merge(ch, lab);
+  cv::GaussianBlur(lab, lab, cv::Size(0, 0), 1.0);
+  return lab;
+}
+
+cv::Rect scale_rect(const cv::Rect& r, double s, cv::Size bound) {
+  const int x0 = static_cast<int>(std::floor(r.x * s)), y0 = static_cast<int>(std::floor(r.y * s));
+  const int x1 = static_cast<int>(std::ceil((r.x + r.width) * s)), y1 = static_cast<int>(std::ceil((r.y + r.height) * s));
+  return cv::Rect(x0, y0, x1 - x0, y1 - y0) & cv::Rect(0, 0, bound.width, bound.height);
+}
+
+cv::Rect padded(const cv::Rect& r, int pad, cv::Size bound) {
+  return cv::Rect(r.x - pad, r.y - pad, r.width + 2 * pad, r.height + 2 * pad) &
+         cv::Rect(0, 0, bound.width, bound.height);
+}
+
+cv::Mat nearest(const cv::Mat& m, cv::Size size) {
+  cv::Mat out;
+  cv::resize(m, out, size, 0, 0, cv::INTER_NEAREST);
+  return out;
 }
 
 }  // namespace
@@ -75,6 +112,7 @@ cv::Mat unlike_border(const cv::Mat& lab, const ExtractOptions& o) {
 Matte extract_character(const Image& image, const ExtractOptions& options) {
   ensure_valid(options);
   CHARANIM_ASSERT(!image.bgr.empty());
+  const auto t0 = Clock::now();
   if (image.has_alpha() && !is_constant(image.alpha, 255)) {
     if (is_constant(image.alpha, 0)) {
       throw Error(ErrorCode::nothing_to_animate, "the picture is fully transparent");
@@ -83,79 +121,104 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     if (m.box.area() == 0) {
       throw Error(ErrorCode::nothing_to_animate, "no pixel of the picture is half opaque");
     }
+    m.summary.total_ms = ms_since(t0);
     return m;
   }
   if (image.width() < 8 || image.height() < 8) {
     throw Error(ErrorCode::nothing_to_animate, "the picture is too small to hold a character");
   }
-
-  SeededRng rng(options.seed);
-  // Work on a reduced copy; GrabCut's cost grows with the pixel count.
-  const double scale =
-      std::min(1.0, static_cast<double>(options.working_size) / std::max(image.width(), image.height()));
-  cv::Mat small;
-  cv::resize(image.bgr, small, cv::Size(), scale, scale, cv::INTER_AREA);
-  cv::Mat lab;
-  small.convertTo(lab, CV_32F, 1.0 / 255.0);
-  cv::cvtColor(lab, lab, cv::COLOR_BGR2Lab);
-
-  cv::Mat fg = unlike_border(lab, options);
-  cv::morphologyEx(fg, fg, cv::MORPH_OPEN, cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3}));
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(fg, labels, stats, centroids, 8, CV_32S);
-  const double min_area = options.min_area_fraction * small.total();
-  cv::Rect box;
-  for (int i = 1; i < n; ++i) {
-    if (stats.at<int>(i, cv::CC_STAT_AREA) < min_area) continue;
-    const cv::Rect r(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
-                     stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
-    box = box.area() == 0 ? r : (box | r);
+  const cv::Size full = image.size();
+  const cv::Rect frame(0, 0, full.width, full.height);
+  if (options.hint_rect && (*options.hint_rect & frame).area() == 0) {
+    throw Error(ErrorCode::input, "the rectangle lies outside the picture");
   }
-  if (box.area() == 0) {
-    throw Error(ErrorCode::nothing_to_animate,
-                "no character found: nothing in the picture stands out from its border");
-  }
-  // GrabCut needs some background inside the picture around the box.
-  const int pad = std::max(2, static_cast<int>(0.02 * std::max(small.cols, small.rows)));
-  box = cv::Rect(box.x - pad, box.y - pad, box.width + 2 * pad, box.height + 2 * pad) &
-        cv::Rect(0, 0, small.cols, small.rows);
-  if (box.width >= small.cols - 1 && box.height >= small.rows - 1) {
-    box = cv::Rect(1, 1, small.cols - 2, small.rows - 2);
-  }
-
-  cv::Mat gc_mask(small.size(), CV_8U, cv::Scalar(cv::GC_BGD));
-  cv::Mat bgd_model, fgd_model;
-  try {
-    cv::grabCut(small, gc_mask, box, bgd_model, fgd_model, options.grabcut_iterations,
-                cv::GC_INIT_WITH_RECT);
-  } catch (const cv::Exception& e) {
-    throw Error(ErrorCode::nothing_to_animate, std::string("no character found: GrabCut failed (") +
-                                                   e.err + ")");
-  }
-  cv::Mat hard = (gc_mask == cv::GC_FGD) | (gc_mask == cv::GC_PR_FGD);
-  // Keep the largest connected piece and fill its holes: one character, one silhouette.
-  cv::Mat cc_labels, cc_stats, cc_centroids;
-  const int m = cv::connectedComponentsWithStats(hard, cc_labels, cc_stats, cc_centroids, 8, CV_32S);
-  int best = 0, best_area = 0;
-  for (int i = 1; i < m; ++i) {
-    if (cc_stats.at<int>(i, cv::CC_STAT_AREA) > best_area) {
-      best_area = cc_stats.at<int>(i, cv::CC_STAT_AREA);
-      best = i;
+  if (!options.hint_mask.empty()) {
+    if (options.hint_mask.size() != full) {
+      std::ostringstream s;
+      s << "the mask is " << options.hint_mask.cols << "x" << options.hint_mask.rows
+        << " but the picture is " << full.width << "x" << full.height;
+      throw Error(ErrorCode::input, s.str());
+    }
+    if (cv::countNonZero(options.hint_mask >= 128) == 0) {
+      throw Error(ErrorCode::input, "the mask marks no pixel as the character (white = character)");
     }
   }
-  if (best == 0) throw Error(ErrorCode::nothing_to_animate, "no character found: GrabCut kept nothing");
-  hard = cc_labels == best;
+  {
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(image.bgr, mean, stddev);
+    if (std::max({stddev[0], stddev[1], stddev[2]}) < options.uniform_stddev) {
+      throw Error(ErrorCode::nothing_to_animate,
+                  "no character found: the picture is blank (one uniform colour)");
+    }
+  }
 
+  SeededRng rng(options.seed);
   Matte matte;
-  cv::Mat soft;
-  hard.convertTo(soft, CV_32F, 1.0 / 255.0);
-  cv::resize(soft, soft, image.size(), 0, 0, cv::INTER_LINEAR);
-  const int blur = std::max(1, static_cast<int>(std::lround(0.5 / scale))) | 1;
-  cv::GaussianBlur(soft, soft, cv::Size(blur, blur), 0);
-  soft.convertTo(matte.alpha, CV_8U, 255.0);
+  ExtractSummary& summary = matte.summary;
+  const int long_side = std::max(full.width, full.height);
+
+  // 1–2. Chan–Vese regions and the character among them, at region_size.
+  const double rs = std::min(1.0, static_cast<double>(options.region_size) / long_side);
+  const cv::Mat small = resized(image.bgr, rs);
+  const cv::Mat phases = chan_vese_phases(chan_vese_data(small), options.chan_vese, options.split_depth);
+  const CharacterRegions regions = find_character_regions(small, phases, options.regions);
+  summary.phases = 1 << options.split_depth;
+  summary.regions = static_cast<int>(regions.info.size());
+  for (const RegionInfo& r : regions.info) summary.character_regions += r.character ? 1 : 0;
+  summary.regions_ms = ms_since(t0);
+
+  // 3. GrabCut from the box, then with the region constraints, at working_size.
+  const auto t1 = Clock::now();
+  const double ws = std::min(1.0, static_cast<double>(options.working_size) / long_side);
+  GrabCutInput gc;
+  gc.bgr = resized(image.bgr, ws);
+  const cv::Size wsize = gc.bgr.size();
+  const int pad = std::max(2, static_cast<int>(std::lround(options.box_padding * std::max(wsize.width, wsize.height))));
+  if (options.hint_rect) {
+    gc.box = scale_rect(*options.hint_rect & frame, ws, wsize);
+    gc.sure_bg = nearest(regions.background, wsize);
+    cv::Mat inside(wsize, CV_8U, cv::Scalar(0));
+    inside(gc.box).setTo(255);
+    gc.sure_fg = nearest(regions.character, wsize) & inside;
+    matte.source = "user-rect";
+  } else if (!options.hint_mask.empty()) {
+    const cv::Mat user = nearest(options.hint_mask >= 128, wsize);
+    gc.box = padded(bounding_box(user), pad, wsize);
+    gc.sure_fg = user;
+    gc.sure_bg = ~user;
+    matte.source = "user-mask";
+  } else {
+    if (regions.box.area() == 0) {
+      throw Error(ErrorCode::nothing_to_animate,
+                  "no character found: nothing in the picture stands out from its border");
+    }
+    gc.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
+    gc.sure_fg = nearest(regions.character, wsize);
+    gc.sure_bg = nearest(regions.background, wsize);
+    matte.source = "level-set-grabcut";
+  }
+  summary.working_box = scale_rect(gc.box, 1.0 / ws, full);
+  const cv::Mat hard_small = grabcut_refine(gc, options.grabcut);
+  summary.grabcut_ms = ms_since(t1);
+
+  // 4. Full size: upsample, snap to the picture's edges and soften the boundary.
+  const auto t2 = Clock::now();
+  cv::Mat hard;
+  if (wsize == full) {
+    hard = hard_small;
+  } else {
+    cv::Mat f;
+    hard_small.convertTo(f, CV_32F, 1.0 / 255.0);
+    cv::resize(f, f, full, 0, 0, cv::INTER_LINEAR);
+    hard = f >= 0.5f;
+  }
+  matte.alpha = soft_alpha(hard, image.bgr, 1.0 / ws, options.soft);
   matte.box = bounding_box(matte.alpha);
-  matte.source = "grabcut-auto-box";
   if (matte.box.area() == 0) throw Error(ErrorCode::nothing_to_animate, "no character found");
+  matte.regions = nearest(regions.components, full);
+  matte.regions.setTo(0, matte.alpha < 128);
+  summary.refine_ms = ms_since(t2);
+  summary.total_ms = ms_since(t0);
   return matte;
 }
 

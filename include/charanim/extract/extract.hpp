@@ -1,10 +1,18 @@
 #pragma once
-// Character extraction (paper §4).
+// Character extraction (paper §4, DESIGN.md step 1): level-set-based GrabCut.
 //
-// FIRST FORM: this stage uses the input's alpha channel when it has a meaningful one, or else a
-// fully automatic GrabCut seeded from the bounding box of the pixels unlike the picture's border
-// colours. The paper's level-set-based GrabCut (Chan–Vese regions → box → region constraints →
-// GrabCut again) replaces the box finder in a later revision; `Matte::regions` is then filled.
+//  1. Chan–Vese regions (chan_vese.hpp) on a small copy of the picture (`region_size`).
+//  2. The character regions (character_regions.hpp): background = the phase that dominates the
+//     border; the character = the best-scoring group of the other regions. Their box starts
+//     GrabCut with no user input.
+//  3. Constraints (grabcut_refine.hpp): eroded region interiors are definite foreground, the
+//     outside of the box and the background regions definite background; GrabCut runs again.
+//     Both GrabCut passes run at `working_size`.
+//  4. Full size (soft_alpha.hpp): the matte is upsampled and a guided filter over the full-size
+//     picture snaps it to the picture's edges and gives it a soft band.
+//
+// Shortcuts: an input with a meaningful alpha channel is used as is; a user rectangle replaces
+// the box of step 2, a user mask replaces steps 2–3's seeds.
 
 #include <cstdint>
 #include <optional>
@@ -13,29 +21,55 @@
 #include <opencv2/core.hpp>
 
 #include "charanim/core/image.hpp"
+#include "charanim/extract/chan_vese.hpp"
+#include "charanim/extract/character_regions.hpp"
+#include "charanim/extract/grabcut_refine.hpp"
+#include "charanim/extract/soft_alpha.hpp"
 
 namespace charanim {
 
+struct ExtractSummary {
+  int phases = 0;              // Chan–Vese phases used
+  int regions = 0;             // regions (connected, not specks)
+  int character_regions = 0;   // regions chosen as the character
+  cv::Rect working_box;        // the box that started GrabCut, at full size
+  double regions_ms = 0;       // Chan–Vese + region choice
+  double grabcut_ms = 0;       // both GrabCut passes
+  double refine_ms = 0;        // full-size upsampling and soft alpha
+  double total_ms = 0;         // the whole extraction
+};
+
 struct Matte {
-  cv::Mat alpha;        // CV_8UC1, full size, soft edge
-  cv::Mat regions;      // CV_32SC1 region labels inside the character (0 = none); may be empty
-  cv::Rect box;         // bounding box of the character (alpha ≥ 128)
-  std::string source;   // "alpha-channel" or "grabcut-auto-box"
+  cv::Mat alpha;           // CV_8UC1, full size, soft edge
+  cv::Mat regions;         // CV_32SC1 Chan–Vese region labels inside the character (0 = none);
+                           // empty for the alpha-channel shortcut
+  cv::Rect box;            // bounding box of the character (alpha ≥ 128)
+  std::string source;      // "alpha-channel", "level-set-grabcut", "user-rect" or "user-mask"
+  ExtractSummary summary;  // what the stage did and how long it took
 };
 
 struct ExtractOptions {
-  int working_size = 400;            // long side, in pixels, at which GrabCut runs
-  int grabcut_iterations = 5;        // GrabCut iterations
-  double border_band = 0.02;         // border band (fraction of the short side) that models background
-  double unlike_distance = 18.0;     // Lab distance from every border colour that marks a pixel foreground
-  int border_clusters = 6;           // k-means clusters of the border colours
-  double min_area_fraction = 0.002;  // ignore foreground blobs smaller than this share of the picture
+  int working_size = 320;            // long side, in pixels, at which GrabCut runs
+  int region_size = 200;             // long side, in pixels, at which Chan–Vese runs
+  int split_depth = 2;               // Chan–Vese two-phase splitting levels (2^depth phases at most)
+  double box_padding = 0.03;         // padding of the character box, share of the long side
+  double uniform_stddev = 2.0;       // a picture whose colours vary less than this (0–255) is blank
+  ChanVeseOptions chan_vese;         // level set parameters
+  CharacterRegionOptions regions;    // which regions are the character
+  GrabCutRefineOptions grabcut;      // GrabCut passes
+  SoftAlphaOptions soft;             // the soft band at full size
+  std::optional<cv::Rect> hint_rect; // user rectangle around the character (full-size pixels)
+  cv::Mat hint_mask;                 // user mask (CV_8U, full size): ≥ 128 = character, else background
   std::uint64_t seed = 1;            // seed for GrabCut's k-means
   std::optional<std::string> validate() const;
 };
 
 // Finds the character. Throws Error(nothing_to_animate) when the picture has none (uniform,
-// fully transparent, or no blob unlike its border).
+// fully transparent, or nothing stands out from its border), Error(input) for a hint that does
+// not fit the picture.
 Matte extract_character(const Image& image, const ExtractOptions& options = {});
+
+// Parses "x,y,w,h" (integers, w and h > 0). Throws Error(usage) naming the problem.
+cv::Rect parse_rect(const std::string& text);
 
 }  // namespace charanim

@@ -1,8 +1,11 @@
 #include "charanim/extract/extract.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
+#include "charanim/extract/overlay.hpp"
 #include "support/test_support.hpp"
 
 namespace charanim {
@@ -18,13 +21,92 @@ TEST(Extract, SyntheticCharacterOnTexturedBackground) {
   const test::SyntheticCharacter c = test::make_synthetic_character();
   const Matte m = extract_character(Image{c.bgr, cv::Mat()});
   EXPECT_EQ(m.alpha.size(), c.bgr.size());
+  EXPECT_GE(iou(m.alpha, c.mask), 0.95);
+  EXPECT_EQ(m.source, "level-set-grabcut");
+}
+
+TEST(Extract, RegionsAreFilledInsideTheCharacterOnly) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  const Matte m = extract_character(Image{c.bgr, cv::Mat()});
+  ASSERT_EQ(m.regions.type(), CV_32SC1);
+  ASSERT_EQ(m.regions.size(), c.bgr.size());
+  EXPECT_EQ(cv::countNonZero((m.regions != 0) & (m.alpha < 128)), 0);
+  // The two-tone figure is more than one region.
+  double hi = 0;
+  cv::minMaxLoc(m.regions, nullptr, &hi);
+  EXPECT_GT(cv::countNonZero(m.regions > 0), 0.8 * cv::countNonZero(m.alpha >= 128));
+  std::vector<int> labels;
+  for (int y = 0; y < m.regions.rows; ++y)
+    for (int x = 0; x < m.regions.cols; ++x)
+      if (int l = m.regions.at<int>(y, x); l > 0 && std::find(labels.begin(), labels.end(), l) == labels.end())
+        labels.push_back(l);
+  EXPECT_GE(labels.size(), 2u);
+}
+
+TEST(Extract, LargerPictureOfTheSameCharacter) {
+  const test::SyntheticCharacter c = test::make_synthetic_character({720, 600});
+  const Matte m = extract_character(Image{c.bgr, cv::Mat()});
+  EXPECT_GE(iou(m.alpha, c.mask), 0.95);
+  // The edge is soft: some pixels are neither 0 nor 255, and only near the boundary.
+  EXPECT_GT(cv::countNonZero((m.alpha > 0) & (m.alpha < 255)), 0);
+}
+
+TEST(Extract, UserRectangleSeedsTheStage) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  std::vector<cv::Point> pts;
+  cv::findNonZero(c.mask, pts);
+  const cv::Rect truth = cv::boundingRect(pts);
+  ExtractOptions o;
+  o.hint_rect = cv::Rect(truth.x - 4, truth.y - 4, truth.width + 8, truth.height + 8);
+  const Matte m = extract_character(Image{c.bgr, cv::Mat()}, o);
+  EXPECT_EQ(m.source, "user-rect");
   EXPECT_GE(iou(m.alpha, c.mask), 0.9);
+  EXPECT_TRUE((m.box & *o.hint_rect) == m.box);
+}
+
+TEST(Extract, UserMaskSeedsTheStage) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  ExtractOptions o;
+  cv::dilate(c.mask, o.hint_mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+  const Matte m = extract_character(Image{c.bgr, cv::Mat()}, o);
+  EXPECT_EQ(m.source, "user-mask");
+  EXPECT_GE(iou(m.alpha, c.mask), 0.9);
+}
+
+TEST(Extract, HintsThatDoNotFitAreInputErrors) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  ExtractOptions o;
+  o.hint_mask = cv::Mat(10, 10, CV_8U, cv::Scalar(255));
+  try {
+    extract_character(Image{c.bgr, cv::Mat()}, o);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::input);
+  }
+  ExtractOptions r;
+  r.hint_rect = cv::Rect(5000, 5000, 10, 10);
+  try {
+    extract_character(Image{c.bgr, cv::Mat()}, r);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::input);
+  }
+}
+
+TEST(Extract, ParseRect) {
+  EXPECT_EQ(parse_rect("1,2,30,40"), cv::Rect(1, 2, 30, 40));
+  EXPECT_THROW(parse_rect("1,2,30"), Error);
+  EXPECT_THROW(parse_rect("1,2,0,4"), Error);
+  EXPECT_THROW(parse_rect("1,2,3,4,5"), Error);
+  EXPECT_THROW(parse_rect("a,b,c,d"), Error);
 }
 
 TEST(Extract, AlphaChannelPassesThroughUnchanged) {
   const test::SyntheticCharacter c = test::make_synthetic_character();
-  const Matte m = extract_character(Image{c.bgr, c.mask});
-  EXPECT_EQ(cv::norm(m.alpha, c.mask, cv::NORM_INF), 0);
+  cv::Mat soft;
+  cv::GaussianBlur(c.mask, soft, {5, 5}, 0);
+  const Matte m = extract_character(Image{c.bgr, soft});
+  EXPECT_EQ(cv::norm(m.alpha, soft, cv::NORM_INF), 0);
   EXPECT_EQ(m.source, "alpha-channel");
 }
 
@@ -49,6 +131,58 @@ TEST(Extract, Deterministic) {
   const Matte a = extract_character(Image{c.bgr, cv::Mat()});
   const Matte b = extract_character(Image{c.bgr, cv::Mat()});
   EXPECT_EQ(cv::norm(a.alpha, b.alpha, cv::NORM_INF), 0);
+  EXPECT_EQ(cv::norm(a.regions, b.regions, cv::NORM_INF), 0);
+}
+
+TEST(Extract, OverlayHasThePicturesSize) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  const Image image{c.bgr, cv::Mat()};
+  const Matte m = extract_character(image);
+  const cv::Mat o = extraction_overlay(image, m);
+  EXPECT_EQ(o.size(), c.bgr.size());
+  EXPECT_EQ(o.type(), CV_8UC3);
+  EXPECT_GT(cv::norm(o, c.bgr, cv::NORM_L1), 0);
+}
+
+TEST(ExtractCli, WritesMatteOverlayAndReport) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  test::ScratchDir dir;
+  cv::imwrite((dir / "in.png").string(), c.bgr);
+  const auto r = test::run_cli({"extract", (dir / "in.png").string(), "-o", (dir / "matte.png").string(),
+                                "--overlay", (dir / "overlay.png").string(), "--report",
+                                (dir / "r.json").string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const cv::Mat matte = cv::imread((dir / "matte.png").string(), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(matte.type(), CV_8UC1);
+  EXPECT_GE(iou(matte, c.mask), 0.95);
+  EXPECT_EQ(dir.files(), (std::vector<std::string>{"in.png", "matte.png", "overlay.png", "r.json"}));
+}
+
+TEST(ExtractCli, UniformPictureExitsWith4) {
+  test::ScratchDir dir;
+  cv::imwrite((dir / "flat.png").string(), cv::Mat(90, 120, CV_8UC3, cv::Scalar(40, 90, 200)));
+  const auto r = test::run_cli({"extract", (dir / "flat.png").string(), "-o", (dir / "m.png").string()});
+  EXPECT_EQ(r.exit_code, 4);
+  EXPECT_EQ(test::count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("blank"), std::string::npos) << r.err;
+  EXPECT_EQ(dir.files(), std::vector<std::string>{"flat.png"});
+}
+
+TEST(ExtractCli, BadHintsExitWithOneLine) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  test::ScratchDir dir;
+  cv::imwrite((dir / "in.png").string(), c.bgr);
+  cv::imwrite((dir / "small.png").string(), cv::Mat(10, 10, CV_8U, cv::Scalar(255)));
+  const std::string in = (dir / "in.png").string(), out = (dir / "m.png").string();
+  auto bad_rect = test::run_cli({"extract", in, "-o", out, "--rect", "1,2,3"});
+  EXPECT_EQ(bad_rect.exit_code, 2);
+  EXPECT_EQ(test::count_lines(bad_rect.err), 1) << bad_rect.err;
+  auto wrong_size = test::run_cli({"extract", in, "-o", out, "--mask", (dir / "small.png").string()});
+  EXPECT_EQ(wrong_size.exit_code, 3);
+  EXPECT_EQ(test::count_lines(wrong_size.err), 1) << wrong_size.err;
+  auto missing = test::run_cli({"extract", in, "-o", out, "--mask", (dir / "none.png").string()});
+  EXPECT_EQ(missing.exit_code, 3);
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 }  // namespace

@@ -1,0 +1,100 @@
+#include "extract_command.hpp"
+
+#include <chrono>
+#include <iostream>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "charanim/core/error.hpp"
+#include "charanim/extract/overlay.hpp"
+#include "charanim/io/atomic_file.hpp"
+#include "charanim/version.hpp"
+
+namespace charanim::cli {
+
+CLI::App* setup_extract(CLI::App& app, ExtractCli& cli) {
+  CLI::App* cmd = app.add_subcommand(
+      "extract", "Find the character of INPUT and write its matte (8-bit alpha, white = character).");
+  cmd->footer(
+      "Examples:\n"
+      "  charanim extract photo.jpg -o matte.png --overlay overlay.png\n"
+      "  charanim extract photo.jpg -o matte.png --rect 40,20,200,300 --report extract.json");
+  cmd->add_option("INPUT", cli.input, "Picture with a character (PNG, JPEG, BMP, TIFF, WebP)")
+      ->required()
+      ->group("Input and output");
+  cmd->add_option("-o,--output", cli.output, "Matte to write (PNG, 8-bit grey)")
+      ->required()
+      ->group("Input and output");
+  cmd->add_option("--overlay", cli.overlay,
+                  "Also write a picture of the regions, the box and the matte outline over INPUT")
+      ->group("Input and output");
+  cmd->add_option("--report", cli.report, "Write a JSON report (box, regions, timings) to this file")
+      ->group("Input and output");
+  cmd->add_option("--rect", cli.rect, "Rectangle x,y,w,h around the character (replaces the automatic box)")
+      ->group("Hints");
+  cmd->add_option("--mask", cli.mask, "Rough mask of the character (white = character, black = background)")
+      ->group("Hints")
+      ->excludes("--rect");
+  cmd->add_option("--max-pixels", cli.read.max_pixels,
+                  "Refuse pictures with more pixels than this (checked before decoding)")
+      ->capture_default_str()
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 40))
+      ->group("Input and output");
+  cmd->add_flag("-q,--quiet", cli.quiet, "Print nothing on success")->group("Input and output");
+  return cmd;
+}
+
+cv::Mat read_hint_mask(const std::string& path, const ReadOptions& read) {
+  const Image m = read_image(path, read);
+  cv::Mat grey;
+  cv::cvtColor(m.bgr, grey, cv::COLOR_BGR2GRAY);
+  return grey;
+}
+
+int run_extract(ExtractCli& cli) {
+  ensure_not_same_file(cli.input, cli.output);
+  if (!cli.overlay.empty()) {
+    ensure_not_same_file(cli.input, cli.overlay);
+    ensure_not_same_file(cli.output, cli.overlay);
+  }
+  if (!cli.report.empty()) {
+    ensure_not_same_file(cli.input, cli.report);
+    ensure_not_same_file(cli.output, cli.report);
+  }
+  if (!cli.rect.empty()) cli.options.hint_rect = parse_rect(cli.rect);
+  const auto t0 = std::chrono::steady_clock::now();
+  const Image image = read_image(cli.input, cli.read);
+  if (!cli.mask.empty()) cli.options.hint_mask = read_hint_mask(cli.mask, cli.read);
+  const double read_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const Matte matte = extract_character(image, cli.options);
+  write_png(cli.output, matte.alpha);
+  if (!cli.overlay.empty()) write_png(cli.overlay, extraction_overlay(image, matte));
+  const ExtractSummary& s = matte.summary;
+  if (!cli.report.empty()) {
+    auto rect = [](const cv::Rect& r) { return nlohmann::json::array({r.x, r.y, r.width, r.height}); };
+    nlohmann::json j = {
+        {"version", kVersion},
+        {"input", {{"path", cli.input}, {"width", image.width()}, {"height", image.height()}}},
+        {"source", matte.source},
+        {"box", rect(matte.box)},
+        {"working_box", rect(s.working_box)},
+        {"area", cv::countNonZero(matte.alpha >= 128)},
+        {"phases", s.phases},
+        {"regions", s.regions},
+        {"character_regions", s.character_regions},
+        {"timings_ms",
+         {{"read", read_ms}, {"regions", s.regions_ms}, {"grabcut", s.grabcut_ms},
+          {"refine", s.refine_ms}, {"extract", s.total_ms}}}};
+    write_file_atomic(cli.report, j.dump(2) + "\n");
+  }
+  if (!cli.quiet) {
+    std::cout << cli.output << ": " << matte.source << ", box " << matte.box.x << "," << matte.box.y
+              << "," << matte.box.width << "," << matte.box.height << ", " << s.character_regions
+              << " of " << s.regions << " regions, " << static_cast<int>(s.total_ms + 0.5) << " ms\n";
+  }
+  return 0;
+}
+
+}  // namespace charanim::cli

@@ -1,0 +1,254 @@
+#include "charanim/extract/chan_vese.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "charanim/core/error.hpp"
+#include "charanim/core/options.hpp"
+
+namespace charanim {
+
+std::optional<std::string> ChanVeseOptions::validate() const {
+  return first_problem({check_range("chan_vese.mu", mu, 0.0, 100.0),
+                        check_range("chan_vese.nu", nu, -100.0, 100.0),
+                        check_range("chan_vese.lambda1", lambda1, 0.0, 1000.0),
+                        check_range("chan_vese.lambda2", lambda2, 0.0, 1000.0),
+                        check_range("chan_vese.dt", dt, 1e-6, 100.0),
+                        check_range("chan_vese.epsilon", epsilon, 1e-3, 100.0),
+                        check_range("chan_vese.tolerance", tolerance, 0.0, 1.0),
+                        check_range("chan_vese.max_iterations", max_iterations, 1, 100000),
+                        check_range("chan_vese.init_period", init_period, 2.0, 1000.0)});
+}
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+constexpr float kEta = 1e-8f;  // regularises |∇φ| where φ is flat
+
+inline float heaviside(float z, float eps) {
+  return 0.5f * (1.0f + static_cast<float>(2.0 / kPi) * std::atan(z / eps));
+}
+inline float dirac(float z, float eps) { return eps / (static_cast<float>(kPi) * (eps * eps + z * z)); }
+
+// Problem data laid out once: per-pixel colour and domain flag.
+struct Problem {
+  int rows = 0, cols = 0;
+  const cv::Mat* data = nullptr;
+  cv::Mat domain;  // CV_8U, 1 = inside the problem
+};
+
+Problem make_problem(const cv::Mat& data, const cv::Mat& domain) {
+  CHARANIM_ASSERT(data.type() == CV_32FC3);
+  Problem p;
+  p.rows = data.rows;
+  p.cols = data.cols;
+  p.data = &data;
+  if (domain.empty()) {
+    p.domain = cv::Mat(data.size(), CV_8U, cv::Scalar(1));
+  } else {
+    CHARANIM_ASSERT(domain.size() == data.size() && domain.type() == CV_8U);
+    p.domain = domain != 0;
+    p.domain /= 255;
+  }
+  return p;
+}
+
+// c1, c2: H_ε-weighted mean colours inside / outside over the domain (CV Eq. 6).
+void region_means(const Problem& p, const cv::Mat& phi, float eps, cv::Vec3f& c1, cv::Vec3f& c2) {
+  double s1[3] = {0, 0, 0}, s2[3] = {0, 0, 0}, w1 = 0, w2 = 0;
+  for (int y = 0; y < p.rows; ++y) {
+    const float* f = phi.ptr<float>(y);
+    const cv::Vec3f* u = p.data->ptr<cv::Vec3f>(y);
+    const std::uint8_t* d = p.domain.ptr<std::uint8_t>(y);
+    for (int x = 0; x < p.cols; ++x) {
+      if (!d[x]) continue;
+      const double h = heaviside(f[x], eps);
+      for (int k = 0; k < 3; ++k) {
+        s1[k] += h * u[x][k];
+        s2[k] += (1 - h) * u[x][k];
+      }
+      w1 += h;
+      w2 += 1 - h;
+    }
+  }
+  for (int k = 0; k < 3; ++k) {
+    c1[k] = static_cast<float>(w1 > 1e-9 ? s1[k] / w1 : 0);
+    c2[k] = static_cast<float>(w2 > 1e-9 ? s2[k] / w2 : 0);
+  }
+}
+
+inline float sq_dist(const cv::Vec3f& a, const cv::Vec3f& b) {
+  const float d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
+  return d0 * d0 + d1 * d1 + d2 * d2;
+}
+
+// Central-difference gradient of φ with replicated border.
+inline void gradient(const cv::Mat& phi, int y, int x, float& gx, float& gy) {
+  const int xm = std::max(x - 1, 0), xp = std::min(x + 1, phi.cols - 1);
+  const int ym = std::max(y - 1, 0), yp = std::min(y + 1, phi.rows - 1);
+  gx = 0.5f * (phi.at<float>(y, xp) - phi.at<float>(y, xm));
+  gy = 0.5f * (phi.at<float>(yp, x) - phi.at<float>(ym, x));
+}
+
+double energy(const Problem& p, const cv::Mat& phi, const ChanVeseOptions& o, const cv::Vec3f& c1,
+              const cv::Vec3f& c2) {
+  const float eps = static_cast<float>(o.epsilon);
+  double length = 0, area = 0, in = 0, out = 0;
+  for (int y = 0; y < p.rows; ++y) {
+    const float* f = phi.ptr<float>(y);
+    const cv::Vec3f* u = p.data->ptr<cv::Vec3f>(y);
+    const std::uint8_t* d = p.domain.ptr<std::uint8_t>(y);
+    for (int x = 0; x < p.cols; ++x) {
+      float gx, gy;
+      gradient(phi, y, x, gx, gy);
+      length += dirac(f[x], eps) * std::sqrt(gx * gx + gy * gy + kEta);
+      const float h = heaviside(f[x], eps);
+      area += h;
+      if (d[x]) {
+        in += h * sq_dist(u[x], c1);
+        out += (1 - h) * sq_dist(u[x], c2);
+      }
+    }
+  }
+  return o.mu * length + o.nu * area + o.lambda1 * in + o.lambda2 * out;
+}
+
+// The force of CV Eq. 9' (without dt) at every pixel.
+void flow(const Problem& p, const cv::Mat& phi, const ChanVeseOptions& o, const cv::Vec3f& c1,
+          const cv::Vec3f& c2, cv::Mat& force) {
+  const float eps = static_cast<float>(o.epsilon);
+  const float mu = static_cast<float>(o.mu), nu = static_cast<float>(o.nu);
+  const float l1 = static_cast<float>(o.lambda1), l2 = static_cast<float>(o.lambda2);
+  force.create(phi.size(), CV_32F);
+  for (int y = 0; y < p.rows; ++y) {
+    const int ym = std::max(y - 1, 0), yp = std::min(y + 1, p.rows - 1);
+    const float* f = phi.ptr<float>(y);
+    const float* fm = phi.ptr<float>(ym);
+    const float* fp = phi.ptr<float>(yp);
+    const cv::Vec3f* u = p.data->ptr<cv::Vec3f>(y);
+    const std::uint8_t* d = p.domain.ptr<std::uint8_t>(y);
+    float* out = force.ptr<float>(y);
+    for (int x = 0; x < p.cols; ++x) {
+      const int xm = std::max(x - 1, 0), xp = std::min(x + 1, p.cols - 1);
+      // Curvature κ = div(∇φ/|∇φ|) from central differences.
+      const float fx = 0.5f * (f[xp] - f[xm]);
+      const float fy = 0.5f * (fp[x] - fm[x]);
+      const float fxx = f[xp] - 2 * f[x] + f[xm];
+      const float fyy = fp[x] - 2 * f[x] + fm[x];
+      const float fxy = 0.25f * (fp[xp] - fp[xm] - fm[xp] + fm[xm]);
+      const float g2 = fx * fx + fy * fy + kEta;
+      const float kappa = (fxx * fy * fy - 2 * fx * fy * fxy + fyy * fx * fx) / (g2 * std::sqrt(g2));
+      float data_force = 0;
+      if (d[x]) data_force = -l1 * sq_dist(u[x], c1) + l2 * sq_dist(u[x], c2);
+      out[x] = dirac(f[x], eps) * (mu * std::clamp(kappa, -2.0f, 2.0f) - nu + data_force);
+    }
+  }
+}
+
+cv::Mat checkerboard(cv::Size size, double period) {
+  cv::Mat phi(size, CV_32F);
+  const double w = kPi / (period / 2);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x)
+      phi.at<float>(y, x) = static_cast<float>(std::sin(w * x) * std::sin(w * y));
+  return phi;
+}
+
+}  // namespace
+
+double chan_vese_energy(const cv::Mat& data, const cv::Mat& domain, const cv::Mat& phi,
+                        const ChanVeseOptions& options) {
+  const Problem p = make_problem(data, domain);
+  cv::Vec3f c1, c2;
+  region_means(p, phi, static_cast<float>(options.epsilon), c1, c2);
+  return energy(p, phi, options, c1, c2);
+}
+
+cv::Mat chan_vese_two_phase(const cv::Mat& data, const cv::Mat& domain, const cv::Mat& initial_phi,
+                            const ChanVeseOptions& options, ChanVeseSummary* summary) {
+  ensure_valid(options);
+  const Problem p = make_problem(data, domain);
+  cv::Mat phi = initial_phi.empty() ? checkerboard(data.size(), options.init_period) : initial_phi.clone();
+  CHARANIM_ASSERT(phi.type() == CV_32F && phi.size() == data.size());
+  const float eps = static_cast<float>(options.epsilon);
+  ChanVeseSummary s;
+  cv::Vec3f c1, c2;
+  region_means(p, phi, eps, c1, c2);
+  double e = energy(p, phi, options, c1, c2);
+  s.energies.push_back(e);
+  double dt = options.dt;
+  cv::Mat force, trial;
+  const double n = static_cast<double>(data.total());
+  s.message = "max_iterations reached";
+  for (int it = 0; it < options.max_iterations; ++it) {
+    flow(p, phi, options, c1, c2, force);
+    // Normalised step: the largest move of φ is dt (the force's scale depends on the data's
+    // units); then backtrack on the energy.
+    double fmax = 0;
+    cv::minMaxLoc(cv::abs(force), nullptr, &fmax);
+    if (fmax < 1e-12) {
+      s.converged = true;
+      s.message = "flow vanished";
+      break;
+    }
+    bool accepted = false;
+    cv::Vec3f t1, t2;
+    double e_trial = e;
+    for (int halving = 0; halving < 8 && !accepted; ++halving) {
+      cv::scaleAdd(force, dt / fmax, phi, trial);
+      region_means(p, trial, eps, t1, t2);
+      e_trial = energy(p, trial, options, t1, t2);
+      if (e_trial <= e) accepted = true;
+      else dt *= 0.5;
+    }
+    if (!accepted) {
+      s.converged = true;
+      s.message = "no step lowers the energy";
+      break;
+    }
+    const double changed = cv::countNonZero((phi > 0) != (trial > 0)) / n;
+    std::swap(phi, trial);
+    c1 = t1;
+    c2 = t2;
+    e = e_trial;
+    s.energies.push_back(e);
+    s.iterations = it + 1;
+    dt = std::min(options.dt, dt * 1.5);  // let the step grow back after a halving
+    if (it > 4 && changed < options.tolerance) {
+      s.converged = true;
+      s.message = "converged";
+      break;
+    }
+  }
+  s.c1 = c1;
+  s.c2 = c2;
+  if (summary) *summary = std::move(s);
+  return phi;
+}
+
+cv::Mat chan_vese_phases(const cv::Mat& data, const ChanVeseOptions& options, int split_depth,
+                         double min_split_fraction, double min_split_contrast) {
+  CHARANIM_ASSERT(split_depth >= 1 && split_depth <= 4);
+  cv::Mat labels(data.size(), CV_32S, cv::Scalar(0));
+  int phases = 1;
+  for (int level = 0; level < split_depth; ++level) {
+    cv::Mat next = labels * 2;  // phase k splits into 2k (outside) and 2k + 1 (inside)
+    for (int k = 0; k < phases; ++k) {
+      cv::Mat domain = labels == k;
+      if (cv::countNonZero(domain) < min_split_fraction * static_cast<double>(data.total())) continue;
+      const cv::Mat phi = chan_vese_two_phase(data, domain, cv::Mat(), options);
+      cv::Mat inside = (phi > 0) & domain;
+      const cv::Mat outside = (phi <= 0) & domain;
+      if (cv::countNonZero(inside) == 0 || cv::countNonZero(outside) == 0) continue;
+      const cv::Scalar m_in = cv::mean(data, inside), m_out = cv::mean(data, outside);
+      if (cv::norm(m_in - m_out) < min_split_contrast) continue;
+      next.setTo(2 * k + 1, inside);
+    }
+    labels = next;
+    phases *= 2;
+  }
+  return labels;
+}
+
+}  // namespace charanim

@@ -1,0 +1,90 @@
+#include "charanim/extract/grabcut_refine.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "charanim/core/error.hpp"
+#include "charanim/core/options.hpp"
+
+namespace charanim {
+
+std::optional<std::string> GrabCutRefineOptions::validate() const {
+  return first_problem({check_range("grabcut.rect_iterations", rect_iterations, 1, 50),
+                        check_range("grabcut.mask_iterations", mask_iterations, 1, 50),
+                        check_range("grabcut.interior_erosion", interior_erosion, 0.0, 0.2)});
+}
+
+namespace {
+
+cv::Mat eroded(const cv::Mat& mask, int r) {
+  cv::Mat out;
+  cv::erode(mask, out, cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1)),
+            cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  return out;
+}
+
+void run_grabcut(const cv::Mat& bgr, cv::Mat& mask, const cv::Rect& box, int iterations, int mode) {
+  cv::Mat bgd_model, fgd_model;
+  try {
+    cv::grabCut(bgr, mask, box, bgd_model, fgd_model, iterations, mode);
+  } catch (const cv::Exception& e) {
+    throw Error(ErrorCode::nothing_to_animate,
+                std::string("no character found: GrabCut failed (") + e.err + ")");
+  }
+}
+
+}  // namespace
+
+cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
+  ensure_valid(o);
+  CHARANIM_ASSERT(in.bgr.type() == CV_8UC3);
+  const cv::Rect frame(0, 0, in.bgr.cols, in.bgr.rows);
+  cv::Rect box = in.box & frame;
+  // GrabCut needs background samples: keep at least one pixel of frame outside the box.
+  if (box.width >= in.bgr.cols - 1 && box.height >= in.bgr.rows - 1) {
+    box = cv::Rect(1, 1, in.bgr.cols - 2, in.bgr.rows - 2);
+  }
+  if (box.width < 2 || box.height < 2) {
+    throw Error(ErrorCode::nothing_to_animate, "no character found: the character box is empty");
+  }
+  cv::Mat mask(in.bgr.size(), CV_8U, cv::Scalar(cv::GC_BGD));
+  run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_RECT);
+
+  if (o.constrain) {
+    // The region constraints replace the user's touch-up strokes: definite labels from the
+    // Chan–Vese regions, every other pixel keeps GrabCut's probable label.
+    const int r = std::max(1, static_cast<int>(std::lround(o.interior_erosion *
+                                                           std::max(in.bgr.cols, in.bgr.rows))));
+    const cv::Mat fg_now = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);
+    if (!in.sure_fg.empty()) {
+      // Only where the first pass agrees, so a wrongly chosen region does not force itself in.
+      mask.setTo(cv::GC_FGD, eroded(in.sure_fg, r) & fg_now);
+    }
+    if (!in.sure_bg.empty()) mask.setTo(cv::GC_BGD, eroded(in.sure_bg, r));
+    cv::Mat outside(in.bgr.size(), CV_8U, cv::Scalar(255));
+    outside(box).setTo(0);
+    mask.setTo(cv::GC_BGD, outside);
+    const bool has_fg = cv::countNonZero((mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD)) > 0;
+    const bool has_bg = cv::countNonZero((mask == cv::GC_BGD) | (mask == cv::GC_PR_BGD)) > 0;
+    if (has_fg && has_bg) run_grabcut(in.bgr, mask, box, o.mask_iterations, cv::GC_INIT_WITH_MASK);
+  }
+
+  cv::Mat hard = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);
+  // One character, one silhouette: keep the largest connected piece.
+  cv::Mat cc, stats, centroids;
+  const int m = cv::connectedComponentsWithStats(hard, cc, stats, centroids, 8, CV_32S);
+  int best = 0, best_area = 0;
+  for (int i = 1; i < m; ++i) {
+    if (stats.at<int>(i, cv::CC_STAT_AREA) > best_area) {
+      best_area = stats.at<int>(i, cv::CC_STAT_AREA);
+      best = i;
+    }
+  }
+  if (best == 0) throw Error(ErrorCode::nothing_to_animate, "no character found: GrabCut kept nothing");
+  return cc == best;
+}
+
+}  // namespace charanim
