@@ -1,0 +1,43 @@
+# Writes the man page charanim(1) from the program's own --help text, so the two never disagree.
+#   cmake -DCHARANIM=path/to/charanim -DOUTPUT=docs/charanim.1 -DVERSION=x.y.z -P CharanimManPage.cmake
+# Every subcommand listed by `charanim --help` gets a section with its `--help` text verbatim.
+
+function(charanim_help out)
+  execute_process(COMMAND ${CHARANIM} ${ARGN} --help OUTPUT_VARIABLE text RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "'${CHARANIM} ${ARGN} --help' failed (${rc})")
+  endif()
+  set(${out} "${text}" PARENT_SCOPE)
+endfunction()
+
+# roff: a backslash is \e, a minus is \-, a line may not start with . or '.
+function(charanim_roff out text)
+  string(REPLACE "\\" "\\e" text "${text}")
+  string(REPLACE "-" "\\-" text "${text}")
+  string(REGEX REPLACE "(^|\n)([.'])" "\\1\\\\&\\2" text "${text}")
+  set(${out} "${text}" PARENT_SCOPE)
+endfunction()
+
+charanim_help(top)
+string(REGEX MATCH "Subcommands:\n(  [^\n]*\n)+" listing "${top}")
+string(REGEX MATCHALL "\n  [a-z]+" names "${listing}")
+set(page ".TH CHARANIM 1 \"\" \"charanim ${VERSION}\" \"User Commands\"\n")
+string(APPEND page ".SH NAME\ncharanim \\- animate the character in a single still picture\n")
+string(APPEND page ".SH SYNOPSIS\n")
+foreach(name IN LISTS names)
+  string(STRIP "${name}" name)
+  string(APPEND page ".B charanim ${name}\n[\\fIOPTIONS\\fR]\n.br\n")
+endforeach()
+charanim_roff(top_roff "${top}")
+string(APPEND page ".SH DESCRIPTION\n.nf\n${top_roff}.fi\n")
+foreach(name IN LISTS names)
+  string(STRIP "${name}" name)
+  charanim_help(sub ${name})
+  charanim_roff(sub_roff "${sub}")
+  string(TOUPPER "${name}" upper)
+  string(APPEND page ".SH \"CHARANIM ${upper}\"\n.nf\n${sub_roff}.fi\n")
+endforeach()
+string(APPEND page ".SH \"EXIT STATUS\"\n0 ok, 1 internal error, 2 usage, 3 unreadable or invalid input, 4 no character found or nothing to animate.\n")
+string(APPEND page ".SH \"SEE ALSO\"\nREADME.md and DESIGN.md of the charanim sources.\n")
+file(WRITE "${OUTPUT}" "${page}")
+message(STATUS "wrote ${OUTPUT}")
