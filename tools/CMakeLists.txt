@@ -12,3 +12,20 @@ else()
 endif()
 set_target_properties(evaluate_extraction PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
 
+# gif_quality: PSNR of charanim's GIFs against the rendered frames and size against FFmpeg's
+# two-pass palettegen/paletteuse GIF (needs the ffmpeg program).
+add_executable(gif_quality gif_quality.cpp)
+target_link_libraries(gif_quality PRIVATE charanim::charanim opencv_imgcodecs GIF::GIF
+                      nlohmann_json::nlohmann_json)
+target_include_directories(gif_quality PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(gif_quality PRIVATE
+  CHARANIM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+set_target_properties(gif_quality PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
+
+# erbf_twopose: rms of ERBF vs RBF fits on the contour anchors of twopose/ (METRICS.md "Fit").
+add_executable(erbf_twopose erbf_twopose.cpp)
+target_link_libraries(erbf_twopose PRIVATE charanim::charanim opencv_imgcodecs)
+target_compile_definitions(erbf_twopose PRIVATE
+  CHARANIM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+set_target_properties(erbf_twopose PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
+
