@@ -581,33 +581,37 @@ ErbfField fit_erbf(const Anchors& anchors, const ErbfOptions& options, FitSummar
   }
 
   // Greedy placement and linear weights on all anchors.
-  Greedy g = place_kernels(data, data.w, m, elliptic, options, lambda, nullptr, 0);
+  auto from_greedy = [](const Greedy& gr, bool ell) {
+    Parameters p;
+    p.m = static_cast<int>(gr.kernels.size());
+    p.elliptic = ell;
+    p.kernel.resize(static_cast<std::size_t>(7 * p.m));
+    for (int i = 0; i < p.m; ++i) {
+      const EllipticKernel& k = gr.kernels[static_cast<std::size_t>(i)];
+      p.centre(i)[0] = k.center.x();
+      p.centre(i)[1] = k.center.y();
+      p.log_sigma(i)[0] = std::log(k.sigma);
+      p.orient(i)[0] = ell ? k.theta : 0.0;
+      p.orient(i)[1] = ell ? std::log(k.aspect) : 0.0;
+      p.alpha(i)[0] = gr.fit.alpha(i, 0);
+      p.alpha(i)[1] = gr.fit.alpha(i, 1);
+    }
+    for (int c = 0; c < 2; ++c)
+      for (int r = 0; r < 3; ++r) p.affine[3 * c + r] = gr.fit.affine(r, c);
+    return p;
+  };
+  const Greedy g = place_kernels(data, data.w, m, elliptic, options, lambda, nullptr, 0);
   m = static_cast<int>(g.kernels.size());
-  Parameters params;
-  params.m = m;
-  params.elliptic = elliptic;
-  params.kernel.resize(static_cast<std::size_t>(7 * m));
+  Parameters params = from_greedy(g, elliptic);
   auto load = [&](const LinearFit& fit) {
     for (int i = 0; i < m; ++i) {
       params.alpha(i)[0] = fit.alpha(i, 0);
       params.alpha(i)[1] = fit.alpha(i, 1);
     }
-    params.affine[0] = fit.affine(0, 0);
-    params.affine[1] = fit.affine(1, 0);
-    params.affine[2] = fit.affine(2, 0);
-    params.affine[3] = fit.affine(0, 1);
-    params.affine[4] = fit.affine(1, 1);
-    params.affine[5] = fit.affine(2, 1);
+    for (int c = 0; c < 2; ++c)
+      for (int r = 0; r < 3; ++r) params.affine[3 * c + r] = fit.affine(r, c);
   };
-  for (int i = 0; i < m; ++i) {
-    const EllipticKernel& k = g.kernels[static_cast<std::size_t>(i)];
-    params.centre(i)[0] = k.center.x();
-    params.centre(i)[1] = k.center.y();
-    params.log_sigma(i)[0] = std::log(k.sigma);
-    params.orient(i)[0] = elliptic ? k.theta : 0.0;
-    params.orient(i)[1] = elliptic ? std::log(k.aspect) : 0.0;
-  }
-  load(g.fit);
+  // ½ Σ w ρ(‖r‖²) + ½ λ Σ ‖α‖², in px².
   auto cost_of = [&](const Eigen::MatrixX2d& r) {
     double c = 0;
     for (Eigen::Index j = 0; j < n; ++j) {
@@ -628,7 +632,24 @@ ErbfField fit_erbf(const Anchors& anchors, const ErbfOptions& options, FitSummar
   int iterations = 0;
   if (m > 0 && options.max_iterations > 0) {
     const std::vector<Eigen::Index> rows = refinement_rows(data, options.refine_anchors);
-    const RefineResult r = refine(data, rows, params, options, lambda * static_cast<double>(rows.size()) / static_cast<double>(n));
+    const double lambda_rows = lambda * static_cast<double>(rows.size()) / static_cast<double>(n);
+    RefineResult r = refine(data, rows, params, options, lambda_rows);
+    if (elliptic && options.circular_start) {
+      // Second start: the refined circular fit, then freed to be elliptic. Levenberg–Marquardt
+      // only lowers the cost, so the elliptic fit is never worse than the circular one.
+      const Greedy gc = place_kernels(data, data.w, m, false, options, lambda, nullptr, 0);
+      if (static_cast<int>(gc.kernels.size()) == m) {
+        Parameters pc = from_greedy(gc, false);
+        refine(data, rows, pc, options, lambda_rows);
+        pc.elliptic = true;  // θ = 0, log a = 0: the same field, now with free shapes
+        const RefineResult rc = refine(data, rows, pc, options, lambda_rows);
+        if (rc.summary.final_cost < r.summary.final_cost) {
+          params = pc;
+          r = rc;
+          message << "elliptic refinement of the circular fit (better than the elliptic start); ";
+        }
+      }
+    }
     converged = r.summary.termination_type == ceres::CONVERGENCE;
     iterations = static_cast<int>(r.summary.iterations.size()) - 1;
     message << "Levenberg–Marquardt: " << ceres::TerminationTypeToString(r.summary.termination_type);

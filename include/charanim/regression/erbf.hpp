@@ -15,7 +15,9 @@
 //  3. joint refinement of centres, orientations, scales, aspects, weights and the affine part
 //     by Levenberg–Marquardt (Ceres, analytic Jacobians; σ and a live as log σ, log a; optional
 //     robust loss; per-anchor weights). The paper uses gradient descent on the same objective.
-// The circular RBF baseline (method = rbf) is the same fit with a ≡ 1 and θ unused, so every
+//  4. with circular_start, a second start: the refined circular fit, freed to be elliptic and
+//     refined again; the lower cost wins, so an ERBF fit is never worse than the RBF fit.
+// The circular RBF baseline (shape = circular) is the same fit with a ≡ 1 and θ unused, so every
 // comparison is like for like.
 
 #include <optional>
@@ -54,6 +56,7 @@ struct ErbfOptions {
   int max_iterations = 30;      // Levenberg–Marquardt iterations (0 = no joint refinement)
   int refine_anchors = 0;       // refine on at most this many anchors, evenly spread (0 = all);
                                 // weights and affine part are then re-solved on all anchors
+  bool circular_start = true;   // elliptic: also refine from the refined circular fit, keep the better
   RobustLoss loss = RobustLoss::none;  // robust loss of the refinement
   double loss_scale = 2.0;      // px: residual size where the robust loss starts to bend
   std::optional<std::string> validate() const;
@@ -88,8 +91,11 @@ class ErbfField {
 
   // F on every pixel centre of an image of `size`, CV_32FC2 (dx, dy): exact on a lattice of
   // `step` pixels, bilinear in between, parallel over rows. step = 0 chooses the largest step
-  // ≤ 8 whose error bound (interpolation_error_bound) is ≤ 0.02 px, at least 1.
-  cv::Mat displacement_on_grid(cv::Size size, int step = 0) const;
+  // ≤ 8 whose guaranteed bound (interpolation_error_bound) is ≤ 0.02 px. The bound is
+  // conservative (it adds up every kernel's worst curvature): on the benchmark's fitted field
+  // at 1920×1080 the measured error is 0.0075 px at step 4 (bound 0.059) and 0.03 px at
+  // step 8 (bound 0.23) — see bench/erbf_benchmark.cpp.
+  cv::Mat displacement_on_grid(cv::Size size, int step = 4) const;
 
   // Exact F on every pixel (the reference for displacement_on_grid; slow).
   cv::Mat displacement_exact(cv::Size size) const;

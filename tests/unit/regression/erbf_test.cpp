@@ -313,7 +313,7 @@ TEST(DisplacementOnGrid, MatchesExactEvaluationWithinItsBound) {
     const double error = cv::norm(exact, grid, cv::NORM_INF);
     EXPECT_LE(error, f.interpolation_error_bound(step) + 1e-4) << "step " << step;
   }
-  const cv::Mat automatic = f.displacement_on_grid(size);
+  const cv::Mat automatic = f.displacement_on_grid(size, 0);  // step chosen from the bound
   EXPECT_LT(cv::norm(exact, automatic, cv::NORM_INF), 0.02 + 1e-4);
   // Exact at the lattice points.
   const cv::Mat grid = f.displacement_on_grid(size, 5);
