@@ -62,7 +62,13 @@ CLI::App* setup_animate(CLI::App& app, AnimateCli& cli) {
                   "Read every option from this JSON file (written by --save-config); flags given "
                   "on the command line override it")
       ->check(CLI::ExistingFile)
-      ->each([&cli](const std::string& path) { load_config_file(path, cli.options); })
+      ->each([&cli](const std::string& path) {
+        try {
+          load_config_file(path, cli.options);
+        } catch (const Error& e) {
+          throw CLI::ValidationError("--config", e.what());  // exit 2 with one line
+        }
+      })
       ->group(kConfig);
   cmd->add_option("--save-config", cli.save_config,
                   "Write every option used (defaults and the seed included) to this JSON file")
@@ -119,10 +125,34 @@ CLI::App* setup_animate(CLI::App& app, AnimateCli& cli) {
                   "Rough mask of the character (white = character), same size as INPUT")
       ->excludes("--rect")
       ->group(kPose);
-  cmd->add_option("--kernels", cli.options.fit.kernels,
-                  "Number of Gaussian kernels in each displacement field (0 = by residual analysis)")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 1000))
+  cmd->add_option_function<std::string>(
+         "--kernels",
+         [&cli](const std::string& v) { cli.options.fit.kernels = v == "auto" ? 0 : std::stoi(v); },
+         "Kernels in each displacement field: a count (0–1000), or auto (chosen by residual "
+         "analysis on held-out anchors)")
+      ->default_str(std::to_string(cli.options.fit.kernels))
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            if (v == "auto") return {};
+            try {
+              std::size_t used = 0;
+              const int n = std::stoi(v, &used);
+              if (used == v.size() && n >= 0 && n <= 1000) return {};
+            } catch (const std::exception&) {
+            }
+            return "--kernels must be a count in [0, 1000] or auto, got '" + v + "'";
+          },
+          "N|auto"))
+      ->group(kFit);
+  cmd->add_option_function<std::string>(
+         "--warp",
+         [&cli](const std::string& v) {
+           cli.options.fit.shape = v == "rbf" ? KernelShape::circular : KernelShape::elliptic;
+         },
+         "Displacement model: erbf (elliptic kernels, the paper's method) or rbf (circular "
+         "kernels, the baseline)")
+      ->default_str(to_string(cli.options.fit.shape))
+      ->check(CLI::IsMember({"erbf", "rbf"}))
       ->group(kFit);
 
   cmd->add_option("--background", cli.options.background.plate,
@@ -151,13 +181,16 @@ CLI::App* setup_animate(CLI::App& app, AnimateCli& cli) {
       ->transform(CLI::CheckedTransformer(
           std::map<std::string, LoopMode>{{"pingpong", LoopMode::pingpong},
                                           {"forward", LoopMode::forward},
-                                          {"once", LoopMode::once}}))
+                                          {"once", LoopMode::once}})
+                     .description(""))
+      ->type_name("pingpong|forward|once")
       ->default_str("pingpong")
       ->group(kSchedule);
   cmd->add_option("--easing", cli.options.schedule.easing,
                   "linear (constant speed) or smooth (eases in and out at each key pose)")
       ->transform(CLI::CheckedTransformer(std::map<std::string, Easing>{
-          {"linear", Easing::linear}, {"smooth", Easing::smooth}}))
+          {"linear", Easing::linear}, {"smooth", Easing::smooth}}).description(""))
+      ->type_name("linear|smooth")
       ->default_str("linear")
       ->group(kSchedule);
   cmd->add_option("--hold", cli.options.schedule.hold,
@@ -177,7 +210,8 @@ CLI::App* setup_animate(CLI::App& app, AnimateCli& cli) {
   cmd->add_option("--gif-palette", cli.options.writer.gif.palette,
                   "GIF colours: global (one palette for the file) or per-frame")
       ->transform(CLI::CheckedTransformer(std::map<std::string, GifPalette>{
-          {"global", GifPalette::global}, {"per-frame", GifPalette::per_frame}}))
+          {"global", GifPalette::global}, {"per-frame", GifPalette::per_frame}}).description(""))
+      ->type_name("global|per-frame")
       ->default_str("global")
       ->group(kEncode);
   cmd->add_option("--dither", cli.options.writer.gif.dithering,

@@ -25,7 +25,8 @@ struct Mp4Writer::State {
   SwsContext* sws = nullptr;
   AVFrame* frame = nullptr;
   AVPacket* packet = nullptr;
-  cv::Mat padded;  // BGRA at the even size
+  cv::Mat storage;  // padded allocation behind `padded`
+  cv::Mat padded;   // BGRA at the even size
   bool header_written = false;
   ~State() {
     if (packet) av_packet_free(&packet);
@@ -123,7 +124,9 @@ Mp4Writer::Mp4Writer(const std::filesystem::path& path, const AnimationSpec& spe
   s.frame->height = height;
   err = av_frame_get_buffer(s.frame, 0);
   if (err < 0) fail(av_error(err));
-  s.padded.create(height, width, CV_8UC4);
+  // libswscale may read a little past a line's end: the frame is a view into a larger buffer.
+  s.storage.create(height + 2, width + 32, CV_8UC4);
+  s.padded = s.storage(cv::Rect(0, 0, width, height));
 }
 
 Mp4Writer::~Mp4Writer() = default;

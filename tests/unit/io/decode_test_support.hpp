@@ -106,11 +106,12 @@ inline DecodedVideo decode_video(const std::filesystem::path& p) {
                                  static_cast<AVPixelFormat>(frame->format), frame->width,
                                  frame->height, AV_PIX_FMT_BGR24, SWS_BILINEAR, nullptr, nullptr,
                                  nullptr);
-      cv::Mat bgr(frame->height, frame->width, CV_8UC3);
-      std::uint8_t* dst[1] = {bgr.data};
-      const int stride[1] = {static_cast<int>(bgr.step)};
+      // libswscale may write a little past a line's end: give it a padded buffer.
+      cv::Mat padded(frame->height + 2, frame->width + 64, CV_8UC3);
+      std::uint8_t* dst[1] = {padded.data};
+      const int stride[1] = {static_cast<int>(padded.step)};
       sws_scale(sws, frame->data, frame->linesize, 0, frame->height, dst, stride);
-      d.bgr.push_back(bgr);
+      d.bgr.push_back(padded(cv::Rect(0, 0, frame->width, frame->height)).clone());
     }
   };
   while (av_read_frame(fmt, packet) >= 0) {
