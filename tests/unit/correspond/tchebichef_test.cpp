@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include <Eigen/QR>
 #include <gtest/gtest.h>
@@ -9,6 +11,12 @@
 
 namespace charanim {
 namespace {
+
+std::string sci(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
 
 TEST(Tchebichef, PolynomialsAreOrthonormalUpToN128Order20) {
   double worst = 0;
@@ -23,7 +31,7 @@ TEST(Tchebichef, PolynomialsAreOrthonormalUpToN128Order20) {
     worst = std::max(worst, err);
     EXPECT_LT(err, 1e-9) << "N " << n;
   }
-  RecordProperty("worst_orthonormality_error", std::to_string(worst));
+  RecordProperty("worst_orthonormality_error", sci(worst));
 }
 
 TEST(Tchebichef, MatchesGramSchmidtOfMonomials) {
@@ -59,7 +67,7 @@ TEST(Tchebichef, FullSetsAreOrthonormalUpToN128) {
     worst = std::max(worst, err);
     EXPECT_LT(err, 1e-9) << "N " << n;
   }
-  RecordProperty("worst_full_set_orthonormality_error", std::to_string(worst));
+  RecordProperty("worst_full_set_orthonormality_error", sci(worst));
 }
 
 TEST(Tchebichef, RecurrencesInPAndXAgree) {
