@@ -26,7 +26,9 @@ const Scene& scene() {
     cv::ellipse(alpha, {960, 540}, {300, 420}, 0, 0, 360, 255, cv::FILLED);
     s.poses.a = {bgr, alpha};
     s.poses.b = {bgr.clone(), alpha.clone()};
-    s.poses.part = cv::Rect(660, 120, 600, 840);
+    s.poses.part.box = cv::Rect(660, 120, 600, 840);
+    s.poses.part.mask = alpha.clone();
+    s.poses.part.kind = "whole";
     s.d_ab.create(size, CV_32FC2);
     for (int y = 0; y < size.height; ++y)
       for (int x = 0; x < size.width; ++x)

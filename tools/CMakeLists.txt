@@ -12,6 +12,13 @@ else()
 endif()
 set_target_properties(evaluate_extraction PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
 
+# evaluate_correspondence: anchor error against true flow (twopose/) and mirror-mode anchor checks.
+add_executable(evaluate_correspondence evaluate_correspondence.cpp)
+target_link_libraries(evaluate_correspondence PRIVATE charanim::charanim opencv_imgcodecs)
+target_compile_definitions(evaluate_correspondence PRIVATE
+  CHARANIM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+set_target_properties(evaluate_correspondence PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
+
 # gif_quality: PSNR of charanim's GIFs against the rendered frames and size against FFmpeg's
 # two-pass palettegen/paletteuse GIF (needs the ffmpeg program).
 add_executable(gif_quality gif_quality.cpp)
@@ -28,4 +35,3 @@ target_link_libraries(erbf_twopose PRIVATE charanim::charanim opencv_imgcodecs)
 target_compile_definitions(erbf_twopose PRIVATE
   CHARANIM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 set_target_properties(erbf_twopose PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
-

@@ -16,6 +16,7 @@
 #include "charanim/version.hpp"
 #include "animate_command.hpp"
 #include "extract_command.hpp"
+#include "inspect_command.hpp"
 
 namespace charanim::cli {
 namespace {
@@ -55,6 +56,8 @@ int main(int argc, char** argv) {
   CLI::App* animate_cmd = setup_animate(app, animate);
   ExtractCli extract;
   CLI::App* extract_cmd = setup_extract(app, extract);
+  InspectCli inspect;
+  CLI::App* inspect_cmd = setup_inspect(app, inspect);
 
   try {
     app.parse(argc, argv);
@@ -75,6 +78,7 @@ int main(int argc, char** argv) {
   try {
     if (animate_cmd->parsed()) return run_animate(animate);
     if (extract_cmd->parsed()) return run_extract(extract);
+    if (inspect_cmd->parsed()) return run_inspect(inspect);
     return static_cast<int>(ErrorCode::usage);
   } catch (const Error& e) {
     std::cerr << "charanim: " << one_line(e.what()) << "\n";

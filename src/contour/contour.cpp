@@ -1,6 +1,7 @@
 #include "charanim/contour/contour.hpp"
 
 #include <cmath>
+#include <limits>
 
 #include <opencv2/imgproc.hpp>
 
@@ -86,6 +87,24 @@ Contour smooth_closed(const Contour& c, int radius) {
     out.row(i) = sum / (2.0 * radius + 1);
   }
   return out;
+}
+
+int best_cyclic_shift(const Contour& a, const Contour& b) {
+  CHARANIM_ASSERT(a.rows() == b.rows());
+  const Eigen::Index n = a.rows();
+  int best = 0;
+  double best_cost = std::numeric_limits<double>::infinity();
+  for (Eigen::Index s = 0; s < n; ++s) {
+    double cost = 0;
+    for (Eigen::Index i = 0; i < n && cost < best_cost; ++i) {
+      cost += (a.row(i) - b.row((i + s) % n)).squaredNorm();
+    }
+    if (cost < best_cost) {
+      best_cost = cost;
+      best = static_cast<int>(s);
+    }
+  }
+  return best;
 }
 
 }  // namespace charanim

@@ -3,9 +3,14 @@
 #include <chrono>
 #include <filesystem>
 
+#include <opencv2/imgproc.hpp>
+
 #include "charanim/core/error.hpp"
 #include "charanim/core/options.hpp"
 #include "charanim/correspond/keypose.hpp"
+#include "charanim/io/handles.hpp"
+#include "charanim/pipeline/handle_pose.hpp"
+#include "charanim/pipeline/prepare.hpp"
 #include "charanim/io/atomic_file.hpp"
 #include "charanim/render/frame_renderer.hpp"
 #include "charanim/render/quality.hpp"
@@ -15,7 +20,7 @@ namespace charanim {
 namespace fs = std::filesystem;
 
 std::optional<std::string> AnimateOptions::validate() const {
-  return first_problem({read.validate(), extract.validate(), correspond.validate(),
+  return first_problem({read.validate(), extract.validate(), part.validate(), correspond.validate(),
                         fit.validate(), schedule.validate(), writer.validate(), background.validate(),
                         check_range("lattice_step", inverse.lattice_step, 1, 64),
                         check_range("inverse iterations", inverse.iterations, 1, 200)});
@@ -42,6 +47,84 @@ FitReport fit_report(const FitSummary& s) {
 
 }  // namespace
 
+PartOptions part_from_argument(const std::string& value, const ReadOptions& read) {
+  PartOptions part = parse_part(value);
+  if (part.mode == PartMode::mask) {
+    const Image mask = read_image(value, read);
+    if (mask.has_alpha()) {
+      part.mask = mask.alpha;
+    } else {
+      cv::cvtColor(mask.bgr, part.mask, cv::COLOR_BGR2GRAY);
+    }
+  }
+  return part;
+}
+
+Preparation prepare_poses(const fs::path& input, const fs::path& output,
+                          const AnimateOptions& options, Progress& progress, AnimateReport& report) {
+  Preparation prep;
+  Stopwatch lap;
+  prep.image = read_image(input, options.read);
+  const Image& image = prep.image;
+  report.width = image.width();
+  report.height = image.height();
+
+  Matte& matte = prep.matte;
+  {
+    ProgressStage stage(progress, "extract", 0);
+    ExtractOptions extract = options.extract;
+    extract.seed = options.seed;
+    matte = extract_character(image, extract);
+  }
+  report.extraction_source = matte.source;
+  report.box[0] = matte.box.x;
+  report.box[1] = matte.box.y;
+  report.box[2] = matte.box.width;
+  report.box[3] = matte.box.height;
+  report.timings_ms.extract = lap.lap_ms();
+
+  KeyPoses& poses = prep.poses;
+  Anchors& anchors = prep.anchors;
+  {
+    ProgressStage stage(progress, "correspond", 0);
+    if (!options.second_pose.empty() && !options.handles.empty()) {
+      throw Error(ErrorCode::usage, "--second-pose and --handles cannot be used together");
+    }
+    if (!options.handles.empty()) {
+      const std::vector<Handle> handles = read_handles(options.handles, image.size());
+      HandlePoses h = make_handle_poses(image, matte, handles, options.fit);
+      poses = std::move(h.poses);
+      anchors = std::move(h.anchors);
+    } else {
+      cv::Mat regions_b;
+      if (options.second_pose.empty()) {
+        const MovingPart part = choose_moving_part(image, matte, options.part);
+        poses = make_mirror_poses(image, matte, part);
+      } else {
+        ensure_not_same_file(options.second_pose, output);
+        const Image second = read_image(options.second_pose, options.read);
+        ExtractOptions extract = options.extract;
+        extract.seed = options.seed;
+        const Matte matte_b = extract_character(second, extract);
+        poses = make_two_picture_poses(image, matte, second, matte_b);
+        regions_b = matte_b.regions;
+      }
+      prep.correspondence = correspond(poses, matte.regions, regions_b, options.correspond);
+      anchors = prep.correspondence->anchors;
+      report.removed_crossing_anchors = prep.correspondence->removed_crossing;
+    }
+    report.part = poses.part.kind;
+    report.part_reason = poses.part.reason;
+    report.part_box[0] = poses.part.box.x;
+    report.part_box[1] = poses.part.box.y;
+    report.part_box[2] = poses.part.box.width;
+    report.part_box[3] = poses.part.box.height;
+  }
+  report.anchors = static_cast<int>(anchors.size());
+  report.timings_ms.correspond = lap.lap_ms();
+  return prep;
+}
+
 AnimateReport animate_file(const fs::path& input, const fs::path& output,
                            const AnimateOptions& options, Progress& progress) {
   ensure_valid(options);
@@ -58,34 +141,13 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
   report.version = kVersion;
   report.input_path = input.string();
   Stopwatch total, lap;
+  Preparation prep = prepare_poses(input, output, options, progress, report);
+  const Image& image = prep.image;
+  const Matte& matte = prep.matte;
+  const KeyPoses& poses = prep.poses;
+  const Anchors& anchors = prep.anchors;
+  lap.lap_ms();
 
-  const Image image = read_image(input, options.read);
-  report.width = image.width();
-  report.height = image.height();
-
-  Matte matte;
-  {
-    ProgressStage stage(progress, "extract", 0);
-    ExtractOptions extract = options.extract;
-    extract.seed = options.seed;
-    matte = extract_character(image, extract);
-  }
-  report.extraction_source = matte.source;
-  report.box[0] = matte.box.x;
-  report.box[1] = matte.box.y;
-  report.box[2] = matte.box.width;
-  report.box[3] = matte.box.height;
-  report.timings_ms.extract = lap.lap_ms();
-
-  KeyPoses poses;
-  Anchors anchors;
-  {
-    ProgressStage stage(progress, "correspond", 0);
-    poses = make_mirror_poses(image, matte, matte.box);
-    anchors = match_silhouettes(poses, options.correspond);
-  }
-  report.anchors = static_cast<int>(anchors.size());
-  report.timings_ms.correspond = lap.lap_ms();
 
   cv::Mat d_ab, d_ba;
   {

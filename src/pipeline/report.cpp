@@ -21,6 +21,10 @@ std::string to_json(const AnimateReport& r) {
   j["extraction"] = {{"source", r.extraction_source},
                      {"box", {r.box[0], r.box[1], r.box[2], r.box[3]}}};
   j["anchors"] = r.anchors;
+  j["part"] = {{"kind", r.part},
+               {"reason", r.part_reason},
+               {"box", {r.part_box[0], r.part_box[1], r.part_box[2], r.part_box[3]}},
+               {"removed_crossing_anchors", r.removed_crossing_anchors}};
   j["timings_ms"] = {{"extract", r.timings_ms.extract},   {"correspond", r.timings_ms.correspond},
                      {"fit", r.timings_ms.fit},           {"detail", optional_number(r.timings_ms.detail)},
                      {"render", r.timings_ms.render},     {"encode", r.timings_ms.encode},

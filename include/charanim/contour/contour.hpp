@@ -27,4 +27,8 @@ Contour resample_closed(const Contour& contour, int count);
 // Circular moving average over 2·radius + 1 points (light smoothing before resampling).
 Contour smooth_closed(const Contour& contour, int radius);
 
+// Index shift s minimising Σ_i ‖a_i − b_{(i+s) mod n}‖² for two closed sample lists of equal
+// length (the cyclic alignment). Both must run in the same direction.
+int best_cyclic_shift(const Contour& a, const Contour& b);
+
 }  // namespace charanim

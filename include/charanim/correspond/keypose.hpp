@@ -1,13 +1,13 @@
 #pragma once
-// Key poses (paper §5, §6). Key pose A is the extracted character; key pose B is, by default, A
-// with the moving part mirrored about that part's vertical centre line.
-//
-// FIRST FORM: the moving part is the whole character (its bounding box). Head detection and
-// user-chosen parts come with the correspondence stage.
+// Key poses (paper §5, §6). Key pose A is the extracted character. Key pose B is, by default, A
+// with the moving part mirrored about that part's vertical centre line, the rest unchanged (the
+// paper mirrors the head of a comic character and keeps its body); or a second picture of the
+// character; or A deformed by user handles.
 
 #include <opencv2/core.hpp>
 
 #include "charanim/core/image.hpp"
+#include "charanim/correspond/moving_part.hpp"
 #include "charanim/extract/extract.hpp"
 
 namespace charanim {
@@ -18,19 +18,27 @@ struct KeyPose {
   cv::Mat alpha;  // CV_8UC1 coverage
 };
 
+enum class KeyPoseKind { mirror, second_picture, handles };
+
 struct KeyPoses {
   KeyPose a;
   KeyPose b;
-  cv::Rect part;  // the moving part, in pixels
+  MovingPart part;                       // what moves (the whole character for two pictures)
+  KeyPoseKind kind = KeyPoseKind::mirror;
 };
 
-// B = A with the pixels of `part` mirrored about the part's vertical centre line,
-// x ↦ part.x + (part.x + part.width − 1) − x; outside `part`, B = A.
-KeyPoses make_mirror_poses(const Image& image, const Matte& matte, const cv::Rect& part);
+// B = A with the part mirrored about the part box's vertical centre line,
+// x ↦ box.x + (box.x + box.width − 1) − x: the part's layer (A weighted by the part's soft mask)
+// is mirrored and laid over the rest of the character (A weighted by 1 − mask). Where the
+// mirrored part does not cover what the part covered, B is transparent. For the whole character
+// B is the plain mirror inside the box.
+KeyPoses make_mirror_poses(const Image& image, const Matte& matte, const MovingPart& part);
 
-// The mirror of a point about `part`'s vertical centre line.
-inline double mirror_x(double x, const cv::Rect& part) {
-  return 2.0 * part.x + part.width - 1.0 - x;
-}
+// A from the first picture and its matte, B from the second picture and its matte (same size).
+KeyPoses make_two_picture_poses(const Image& a, const Matte& matte_a, const Image& b,
+                                const Matte& matte_b);
+
+// The mirror of a point about `box`'s vertical centre line.
+inline double mirror_x(double x, const cv::Rect& box) { return 2.0 * box.x + box.width - 1.0 - x; }
 
 }  // namespace charanim

@@ -8,7 +8,8 @@
 #include <string>
 
 #include "charanim/core/progress.hpp"
-#include "charanim/correspond/silhouette_match.hpp"
+#include "charanim/correspond/correspondence.hpp"
+#include "charanim/correspond/moving_part.hpp"
 #include "charanim/extract/extract.hpp"
 #include "charanim/io/animation_writer.hpp"
 #include "charanim/io/image_io.hpp"
@@ -23,7 +24,10 @@ namespace charanim {
 struct AnimateOptions {
   ReadOptions read;                     // pixel limit
   ExtractOptions extract;               // character extraction
-  SilhouetteMatchOptions correspond;    // anchors
+  PartOptions part;                     // the moving part of mirror key poses
+  std::filesystem::path second_pose;    // a second picture of the character; empty = mirror
+  std::filesystem::path handles;        // handles JSON for a handle-driven key pose; empty = none
+  CorrespondOptions correspond;         // anchors
   ErbfOptions fit;                      // displacement fields A → B and B → A
   InverseMapOptions inverse;            // rendering of forward warps
   BackgroundOptions background;         // the plate behind the character
@@ -33,6 +37,10 @@ struct AnimateOptions {
   std::uint64_t seed = 1;               // seed for every random choice
   std::optional<std::string> validate() const;
 };
+
+// A --part value: "auto", "whole", "x,y,w,h", or a mask picture's path (read here: its alpha
+// channel if it has one, else its grey level; ≥ 128 = part). Throws charanim::Error.
+PartOptions part_from_argument(const std::string& value, const ReadOptions& read = {});
 
 // Animates the character of one picture into `output`. Throws charanim::Error.
 AnimateReport animate_file(const std::filesystem::path& input, const std::filesystem::path& output,

@@ -23,6 +23,10 @@ struct AnimateReport {
   std::string extraction_source;  // how the matte was made
   int box[4] = {0, 0, 0, 0};      // character box x, y, w, h
   int anchors = 0;
+  std::string part;               // the moving part: "head", "whole", "rect", "mask"
+  std::string part_reason;        // why
+  int part_box[4] = {0, 0, 0, 0};
+  int removed_crossing_anchors = 0;
   struct Timings {
     double extract = 0, correspond = 0, fit = 0, render = 0, encode = 0, total = 0;
     std::optional<double> detail;  // the LOESS detail stage does not exist yet

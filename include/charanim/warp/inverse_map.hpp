@@ -4,6 +4,8 @@
 
 #include <opencv2/core.hpp>
 
+#include "charanim/core/sampling.hpp"
+
 namespace charanim {
 
 struct InverseMapOptions {
@@ -19,8 +21,5 @@ cv::Mat inverse_warp_map(const cv::Mat& displacement, double t, const InverseMap
 // Samples `layer` (any type) at `map` (from inverse_warp_map) with bilinear interpolation,
 // transparent/zero outside. Uses fixed-point maps (cv::convertMaps to CV_16SC2).
 cv::Mat remap_layer(const cv::Mat& layer, const cv::Mat& map);
-
-// Samples a CV_32FC2 field bilinearly at (x, y), replicating the border.
-cv::Vec2f sample_field(const cv::Mat& field, float x, float y);
 
 }  // namespace charanim

@@ -41,3 +41,17 @@ TEST(Contour, SmoothingKeepsACircleRound) {
 
 }  // namespace
 }  // namespace charanim
+
+namespace charanim {
+namespace {
+
+TEST(CyclicShift, RecoversAKnownShift) {
+  Contour a(50, 2);
+  for (int i = 0; i < 50; ++i) a.row(i) << std::cos(i * 0.1257) * 10 + i * 0.01, std::sin(i * 0.1257) * 7;
+  Contour b(50, 2);
+  for (int i = 0; i < 50; ++i) b.row((i + 13) % 50) = a.row(i);
+  EXPECT_EQ(best_cyclic_shift(a, b), 13);
+}
+
+}  // namespace
+}  // namespace charanim

@@ -1,0 +1,47 @@
+#pragma once
+// The moving part (DESIGN step 2): the region of the character that key pose B mirrors. The
+// paper mirrors the head of a comic character and keeps the body; `auto` looks for a face with
+// OpenCV's cascade classifiers (frontal and profile faces, from Debian's opencv-data) inside the
+// character and grows it to a head region, else takes the whole character.
+
+#include <optional>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "charanim/core/image.hpp"
+#include "charanim/extract/extract.hpp"
+
+namespace charanim {
+
+enum class PartMode { automatic, whole, rect, mask };
+
+struct PartOptions {
+  PartMode mode = PartMode::automatic;  // auto | whole | x,y,w,h | MASK.png
+  cv::Rect rect;                        // for PartMode::rect, in pixels
+  cv::Mat mask;                         // for PartMode::mask, CV_8UC1 the picture's size
+  std::string cascade_dir = "/usr/share/opencv4/haarcascades";  // opencv-data's cascades
+  double min_face_fraction = 0.06;      // smallest face side, × the character box's short side
+  double head_width = 1.7;              // head region width, × the detected face's width
+  double head_height = 1.9;             // head region height, × the face's height
+  double head_raise = 0.22;             // head centre above the face centre, × face height
+  double feather = 0.08;                // soft edge of the part mask, × the part's short side
+  std::optional<std::string> validate() const;
+};
+
+// Parses a --part value: "auto", "whole", "x,y,w,h", or else a mask file path (loaded later).
+// Throws Error(usage) for a malformed rectangle.
+PartOptions parse_part(const std::string& value);
+
+struct MovingPart {
+  cv::Mat mask;        // CV_8UC1, 255 inside the part, soft at its edge, 0 outside
+  cv::Rect box;        // bounding box of the part; mirroring is about its vertical centre line
+  std::string kind;    // "head", "whole", "rect" or "mask"
+  std::string reason;  // why this part was chosen (for the report)
+};
+
+// Chooses the part for `image` with character `matte`. Throws Error(usage) for a rectangle or
+// mask that does not overlap the character.
+MovingPart choose_moving_part(const Image& image, const Matte& matte, const PartOptions& options);
+
+}  // namespace charanim

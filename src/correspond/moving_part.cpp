@@ -1,0 +1,182 @@
+#include "charanim/correspond/moving_part.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/objdetect.hpp>
+
+#include "charanim/core/error.hpp"
+#include "charanim/core/options.hpp"
+
+namespace charanim {
+
+std::optional<std::string> PartOptions::validate() const {
+  if (mode == PartMode::rect && (rect.width <= 0 || rect.height <= 0)) {
+    return std::string("part rectangle must have a positive width and height");
+  }
+  if (mode == PartMode::mask && (mask.empty() || mask.type() != CV_8UC1)) {
+    return std::string("part mask must be a single-channel 8-bit picture");
+  }
+  return first_problem({check_range("min_face_fraction", min_face_fraction, 0.0, 1.0),
+                        check_range("head_width", head_width, 1.0, 4.0),
+                        check_range("head_height", head_height, 1.0, 4.0),
+                        check_range("head_raise", head_raise, -1.0, 1.0),
+                        check_range("feather", feather, 0.0, 0.5)});
+}
+
+PartOptions parse_part(const std::string& value) {
+  PartOptions o;
+  if (value == "auto") return o;
+  if (value == "whole") {
+    o.mode = PartMode::whole;
+    return o;
+  }
+  if (!value.empty() && (std::isdigit(static_cast<unsigned char>(value[0])) || value[0] == '-') &&
+      value.find(',') != std::string::npos) {
+    std::stringstream s(value);
+    int v[4];
+    char comma = 0;
+    if (!(s >> v[0] >> comma >> v[1] >> comma >> v[2] >> comma >> v[3]) || !s.eof() ||
+        v[2] <= 0 || v[3] <= 0 || v[0] < 0 || v[1] < 0) {
+      throw Error(ErrorCode::usage, "--part '" + value + "': expected x,y,w,h with w, h > 0");
+    }
+    o.mode = PartMode::rect;
+    o.rect = cv::Rect(v[0], v[1], v[2], v[3]);
+    return o;
+  }
+  o.mode = PartMode::mask;  // the caller loads the mask file named by `value`
+  return o;
+}
+
+namespace {
+
+cv::Mat feathered(const cv::Mat& hard, double feather_px) {
+  if (feather_px < 1) return hard.clone();
+  // Full strength on the part itself, falling to zero over `feather_px` outside it.
+  const int r = std::max(1, static_cast<int>(std::lround(feather_px / 2)));
+  cv::Mat grown, soft;
+  cv::dilate(hard, grown, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}));
+  cv::GaussianBlur(grown, soft, cv::Size(4 * r + 1, 4 * r + 1), 0);
+  return cv::max(soft, hard);
+}
+
+// Largest face found by the frontal and profile cascades (profile both ways) inside `roi`.
+std::optional<cv::Rect> detect_face(const cv::Mat& grey, const cv::Rect& roi, int min_side,
+                                    const std::string& dir) {
+  std::vector<cv::Rect> faces;
+  for (const char* name : {"haarcascade_frontalface_alt2.xml", "haarcascade_profileface.xml"}) {
+    const std::string path = (std::filesystem::path(dir) / name).string();
+    cv::CascadeClassifier cascade;
+    if (!std::filesystem::exists(path) || !cascade.load(path)) continue;
+    for (int flip = 0; flip < 2; ++flip) {
+      cv::Mat view = grey(roi);
+      cv::Mat img;
+      if (flip) cv::flip(view, img, 1);
+      else img = view;
+      std::vector<cv::Rect> found;
+      cascade.detectMultiScale(img, found, 1.1, 4, 0, cv::Size(min_side, min_side));
+      for (cv::Rect f : found) {
+        if (flip) f.x = img.cols - f.x - f.width;
+        faces.push_back(f + roi.tl());
+      }
+      if (std::string(name).find("frontal") != std::string::npos) break;  // frontal is symmetric
+    }
+  }
+  if (faces.empty()) return std::nullopt;
+  return *std::max_element(faces.begin(), faces.end(),
+                           [](const cv::Rect& a, const cv::Rect& b) { return a.area() < b.area(); });
+}
+
+}  // namespace
+
+MovingPart choose_moving_part(const Image& image, const Matte& matte, const PartOptions& options) {
+  ensure_valid(options);
+  const cv::Rect frame(0, 0, image.width(), image.height());
+  MovingPart part;
+  cv::Mat hard = cv::Mat::zeros(image.size(), CV_8UC1);
+  switch (options.mode) {
+    case PartMode::whole:
+      part.kind = "whole";
+      part.reason = "--part whole";
+      break;
+    case PartMode::rect: {
+      const cv::Rect r = options.rect & frame;
+      if ((r & matte.box).area() == 0) {
+        throw Error(ErrorCode::usage, "--part rectangle does not overlap the character");
+      }
+      hard(r).setTo(255);
+      part.kind = "rect";
+      part.reason = "--part rectangle";
+      break;
+    }
+    case PartMode::mask: {
+      if (options.mask.size() != image.size()) {
+        throw Error(ErrorCode::usage, "--part mask is " + std::to_string(options.mask.cols) + "x" +
+                                          std::to_string(options.mask.rows) +
+                                          ", the picture is " + std::to_string(image.width()) +
+                                          "x" + std::to_string(image.height()));
+      }
+      hard = options.mask >= 128;
+      if (cv::countNonZero(hard & (matte.alpha >= 128)) == 0) {
+        throw Error(ErrorCode::usage, "--part mask does not overlap the character");
+      }
+      part.kind = "mask";
+      part.reason = "--part mask";
+      break;
+    }
+    case PartMode::automatic: {
+      cv::Mat grey;
+      cv::cvtColor(image.bgr, grey, cv::COLOR_BGR2GRAY);
+      cv::equalizeHist(grey, grey);
+      const int min_side = std::max(
+          16, static_cast<int>(options.min_face_fraction * std::min(matte.box.width, matte.box.height)));
+      const std::optional<cv::Rect> face = detect_face(grey, matte.box & frame, min_side, options.cascade_dir);
+      if (face) {
+        const cv::Point2d c(face->x + face->width / 2.0,
+                            face->y + face->height / 2.0 - options.head_raise * face->height);
+        const cv::Size2d axes(options.head_width * face->width / 2.0,
+                              options.head_height * face->height / 2.0);
+        cv::ellipse(hard, cv::RotatedRect(c, cv::Size2f(2 * axes.width, 2 * axes.height), 0), 255,
+                    cv::FILLED);
+        hard &= matte.alpha > 0;
+        const int head = cv::countNonZero(hard);
+        if (head < 64) {
+          hard.setTo(0);
+          part.kind = "whole";
+          part.reason = "the detected face lies outside the character";
+        } else if (head > 0.6 * cv::countNonZero(matte.alpha >= 128)) {
+          // A head that covers most of the character is the whole character.
+          hard.setTo(0);
+          part.kind = "whole";
+          part.reason = "a face fills most of the character";
+        } else {
+          part.kind = "head";
+          std::ostringstream s;
+          s << "face detected at " << face->x << "," << face->y << "," << face->width << ","
+            << face->height;
+          part.reason = s.str();
+        }
+      } else {
+        part.kind = "whole";
+        part.reason = "no face detected inside the character";
+      }
+      break;
+    }
+  }
+  if (part.kind == "whole") {
+    hard = matte.alpha > 0;
+    part.box = matte.box;
+    part.mask = hard;  // the whole character: no seam to soften
+    return part;
+  }
+  std::vector<cv::Point> pts;
+  cv::findNonZero(hard, pts);
+  part.box = cv::boundingRect(pts);
+  part.mask = feathered(hard, options.feather * std::min(part.box.width, part.box.height));
+  return part;
+}
+
+}  // namespace charanim

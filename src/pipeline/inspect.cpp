@@ -1,0 +1,189 @@
+#include "charanim/pipeline/inspect.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <opencv2/imgproc.hpp>
+
+#include "charanim/core/error.hpp"
+#include "charanim/core/options.hpp"
+#include "charanim/io/image_io.hpp"
+#include "charanim/pipeline/prepare.hpp"
+
+namespace charanim {
+namespace fs = std::filesystem;
+
+namespace {
+
+const cv::Scalar kSourceColour[] = {
+    {255, 160, 0},    // silhouette: blue
+    {0, 0, 255},      // block: red
+    {0, 200, 0},      // flow: green
+    {160, 160, 160},  // ring: grey
+    {255, 255, 255},  // still: white
+    {255, 0, 255},    // handle: magenta
+};
+
+struct Style {
+  int thin, thick;
+  double font;
+};
+
+Style style_for(cv::Size size) {
+  const double s = std::max(size.width, size.height) / 600.0;
+  return {std::max(1, static_cast<int>(std::lround(s))), std::max(2, static_cast<int>(std::lround(3 * s))),
+          std::max(0.4, 0.5 * s)};
+}
+
+cv::Mat dimmed(const cv::Mat& bgr, double keep = 0.45) {
+  cv::Mat out;
+  bgr.convertTo(out, -1, keep, 255 * (1 - keep) * 0.3);
+  return out;
+}
+
+cv::Point pt(const Eigen::Vector2d& p) { return {static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))}; }
+
+void draw_contour(cv::Mat& img, const Contour& c, const cv::Scalar& colour, int width) {
+  std::vector<cv::Point> pts;
+  for (Eigen::Index i = 0; i < c.rows(); ++i) pts.push_back(pt(c.row(i).transpose()));
+  if (pts.size() >= 2) cv::polylines(img, pts, true, colour, width, cv::LINE_AA);
+}
+
+void label(cv::Mat& img, const std::string& text, cv::Point at, const Style& st, const cv::Scalar& colour) {
+  cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, st.font, cv::Scalar(0, 0, 0), st.thin + 2, cv::LINE_AA);
+  cv::putText(img, text, at, cv::FONT_HERSHEY_SIMPLEX, st.font, colour, st.thin, cv::LINE_AA);
+}
+
+cv::Scalar hue(int i) {
+  cv::Mat hsv(1, 1, CV_8UC3, cv::Scalar((i * 47) % 180, 220, 255)), bgr;
+  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+  const cv::Vec3b c = bgr.at<cv::Vec3b>(0, 0);
+  return {static_cast<double>(c[0]), static_cast<double>(c[1]), static_cast<double>(c[2])};
+}
+
+void draw_blocks(cv::Mat& img, const std::vector<FeatureBlock>& blocks, const std::vector<Contour>& contours,
+                 const Style& st, bool scores) {
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    const FeatureBlock& b = blocks[i];
+    const Contour& c = contours[static_cast<std::size_t>(b.contour)];
+    std::vector<cv::Point> run;
+    for (int k = 0; k < b.count; ++k) run.push_back(pt(c.row(((b.first + k) % c.rows() + c.rows()) % c.rows()).transpose()));
+    cv::polylines(img, run, false, hue(static_cast<int>(i)), st.thick, cv::LINE_AA);
+    char text[64];
+    if (scores) std::snprintf(text, sizeof text, "%zu: %.2f", i, b.score);
+    else std::snprintf(text, sizeof text, "%zu", i);
+    label(img, text, pt(b.position) + cv::Point(st.thick * 2, -st.thick * 2), st, hue(static_cast<int>(i)));
+  }
+}
+
+}  // namespace
+
+std::vector<fs::path> inspect_file(const fs::path& input, const fs::path& dir, const AnimateOptions& options,
+                                   Progress& progress) {
+  ensure_valid(options);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) {
+    throw Error(ErrorCode::input, "cannot write into '" + dir.string() + "': no such folder");
+  }
+  AnimateReport report;
+  const Preparation prep = prepare_poses(input, dir / "inspect", options, progress, report);
+  const cv::Mat& picture = prep.image.bgr;
+  const Style st = style_for(picture.size());
+  std::vector<fs::path> written;
+  auto save = [&](const std::string& name, const cv::Mat& img) {
+    write_png(dir / name, img);
+    written.push_back(dir / name);
+  };
+
+  {  // 1: matte outline, box and moving part.
+    cv::Mat img = picture.clone();
+    cv::Mat tint(img.size(), CV_8UC3, cv::Scalar(0, 220, 255));
+    cv::Mat part_mask = prep.poses.part.mask >= 128;
+    cv::Mat blended;
+    cv::addWeighted(img, 0.7, tint, 0.3, 0, blended);
+    blended.copyTo(img, part_mask);
+    std::vector<std::vector<cv::Point>> outline;
+    cv::findContours(prep.matte.alpha >= 128, outline, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    cv::drawContours(img, outline, -1, cv::Scalar(0, 255, 0), st.thin, cv::LINE_AA);
+    cv::rectangle(img, prep.matte.box, cv::Scalar(255, 0, 0), st.thin);
+    cv::rectangle(img, prep.poses.part.box, cv::Scalar(0, 200, 255), st.thin);
+    label(img, "matte: " + prep.matte.source + "; part: " + prep.poses.part.kind + " (" + prep.poses.part.reason + ")",
+          cv::Point(st.thick, static_cast<int>(24 * st.font)), st, cv::Scalar(255, 255, 255));
+    save("1-matte.png", img);
+  }
+  const Correspondence* corr = prep.correspondence ? &*prep.correspondence : nullptr;
+  {  // 2: regions and contours of A.
+    cv::Mat img = dimmed(picture);
+    if (!prep.matte.regions.empty()) {
+      for (int y = 0; y < img.rows; ++y)
+        for (int x = 0; x < img.cols; ++x) {
+          const int k = prep.matte.regions.at<int>(y, x);
+          if (k <= 0) continue;
+          const cv::Scalar c = hue(k);
+          cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+          for (int ch = 0; ch < 3; ++ch) p[ch] = static_cast<std::uint8_t>(0.5 * p[ch] + 0.5 * c[ch]);
+        }
+    }
+    if (corr) {
+      for (std::size_t i = 0; i < corr->contours_a.size(); ++i) {
+        draw_contour(img, corr->contours_a[i], i == 0 ? cv::Scalar(255, 255, 255) : cv::Scalar(0, 255, 255), st.thin);
+      }
+    }
+    label(img, prep.matte.regions.empty() ? "no region map; silhouette only" : "regions and contours",
+          cv::Point(st.thick, static_cast<int>(24 * st.font)), st, cv::Scalar(255, 255, 255));
+    save("2-regions.png", img);
+  }
+  if (corr) {  // 3: feature blocks with scores.
+    cv::Mat img = dimmed(picture);
+    for (const Contour& c : corr->contours_a) draw_contour(img, c, cv::Scalar(200, 200, 200), st.thin);
+    draw_blocks(img, corr->blocks_a, corr->contours_a, st, true);
+    save("3-blocks.png", img);
+  }
+  if (corr) {  // 4: A | B with lines between matched blocks.
+    cv::Mat a = dimmed(picture), b = dimmed(prep.poses.b.bgr);
+    for (const Contour& c : corr->contours_a) draw_contour(a, c, cv::Scalar(200, 200, 200), st.thin);
+    for (const Contour& c : corr->contours_b) draw_contour(b, c, cv::Scalar(200, 200, 200), st.thin);
+    draw_blocks(a, corr->blocks_a, corr->contours_a, st, false);
+    draw_blocks(b, corr->blocks_b, corr->contours_b, st, false);
+    cv::Mat img;
+    cv::hconcat(a, b, img);
+    const cv::Point offset(picture.cols, 0);
+    for (const BlockMatch& m : corr->matching.matches) {
+      const cv::Point pa = pt(corr->blocks_a[static_cast<std::size_t>(m.a)].position);
+      const cv::Point pb = pt(corr->blocks_b[static_cast<std::size_t>(m.b)].position) + offset;
+      cv::line(img, pa, pb, hue(m.a), st.thin, cv::LINE_AA);
+      if (m.mirrored) label(img, "mirrored", (pa + pb) / 2, st, hue(m.a));
+    }
+    label(img, "A", cv::Point(st.thick, static_cast<int>(24 * st.font)), st, cv::Scalar(255, 255, 255));
+    label(img, "B", offset + cv::Point(st.thick, static_cast<int>(24 * st.font)), st, cv::Scalar(255, 255, 255));
+    save("4-matches.png", img);
+  }
+  {  // 5: anchors with their displacement arrows, coloured by source.
+    cv::Mat img = dimmed(picture);
+    const Anchors& an = prep.anchors;
+    for (Eigen::Index i = 0; i < an.size(); ++i) {
+      const int s = corr ? static_cast<int>(corr->source[static_cast<std::size_t>(i)]) : 5;
+      const cv::Point p0 = pt(an.from.row(i).transpose()), p1 = pt(an.to.row(i).transpose());
+      if (p0 == p1) {
+        cv::circle(img, p0, st.thin, kSourceColour[s], cv::FILLED, cv::LINE_AA);
+      } else {
+        cv::arrowedLine(img, p0, p1, kSourceColour[s], st.thin, cv::LINE_AA, 0, 0.2);
+      }
+    }
+    int y = static_cast<int>(24 * st.font);
+    for (int s = 0; s < 6; ++s) {
+      label(img, to_string(static_cast<AnchorSource>(s)), cv::Point(st.thick, y), st, kSourceColour[s]);
+      y += static_cast<int>(28 * st.font);
+    }
+    save("5-anchors.png", img);
+  }
+  {  // 6: the two key poses side by side.
+    cv::Mat a = picture.clone(), b = prep.poses.b.bgr.clone(), img;
+    cv::hconcat(a, b, img);
+    save("6-poses.png", img);
+  }
+  return written;
+}
+
+}  // namespace charanim

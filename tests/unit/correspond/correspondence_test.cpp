@@ -1,0 +1,121 @@
+#include "charanim/correspond/correspondence.hpp"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include "charanim/core/error.hpp"
+#include "support/test_support.hpp"
+
+namespace charanim {
+namespace {
+
+Matte matte_of(const cv::Mat& mask) {
+  Matte m;
+  m.alpha = mask.clone();
+  m.box = cv::boundingRect(mask);
+  m.source = "test";
+  return m;
+}
+
+TEST(MovingPart, ParsesEveryForm) {
+  EXPECT_EQ(parse_part("auto").mode, PartMode::automatic);
+  EXPECT_EQ(parse_part("whole").mode, PartMode::whole);
+  const PartOptions r = parse_part("10,20,30,40");
+  EXPECT_EQ(r.mode, PartMode::rect);
+  EXPECT_EQ(r.rect, cv::Rect(10, 20, 30, 40));
+  EXPECT_THROW(parse_part("10,20,0,40"), Error);
+  EXPECT_THROW(parse_part("10,20,30"), Error);
+  EXPECT_EQ(parse_part("head.png").mode, PartMode::mask);
+}
+
+TEST(MovingPart, AutoWithoutAFaceIsTheWholeCharacter) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  const MovingPart part = choose_moving_part(Image{c.bgr, cv::Mat()}, matte_of(c.mask), {});
+  EXPECT_EQ(part.kind, "whole");
+  EXPECT_FALSE(part.reason.empty());
+}
+
+TEST(MirrorPoses, WholePartIsAPlainMirror) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  const Matte m = matte_of(c.mask);
+  PartOptions whole;
+  whole.mode = PartMode::whole;
+  const KeyPoses poses = make_mirror_poses(Image{c.bgr, cv::Mat()}, m, choose_moving_part(Image{c.bgr, cv::Mat()}, m, whole));
+  cv::Mat flipped;
+  cv::flip(c.mask(m.box), flipped, 1);
+  EXPECT_EQ(cv::norm(poses.b.alpha(m.box), flipped, cv::NORM_INF), 0);
+  EXPECT_EQ(poses.b.bgr.at<cv::Vec3b>(0, 0), c.bgr.at<cv::Vec3b>(0, 0)) << "outside unchanged";
+  EXPECT_EQ(mirror_x(m.box.x, m.box), m.box.x + m.box.width - 1);
+}
+
+TEST(MirrorPoses, RectPartLeavesTheRestUnchanged) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  const Matte m = matte_of(c.mask);
+  PartOptions top;
+  top.mode = PartMode::rect;
+  top.rect = cv::Rect(m.box.x, m.box.y, m.box.width, m.box.height / 2);
+  const MovingPart part = choose_moving_part(Image{c.bgr, cv::Mat()}, m, top);
+  const KeyPoses poses = make_mirror_poses(Image{c.bgr, cv::Mat()}, m, part);
+  const cv::Rect bottom(m.box.x, m.box.y + m.box.height * 3 / 4, m.box.width, m.box.height / 4);
+  EXPECT_EQ(cv::norm(poses.b.alpha(bottom), c.mask(bottom), cv::NORM_INF), 0);
+}
+
+TEST(Correspond, MirrorAnchorsDoNotCrossAndTheRingStaysStill) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  const Matte m = matte_of(c.mask);
+  const Image image{c.bgr, cv::Mat()};
+  const KeyPoses poses = make_mirror_poses(image, m, choose_moving_part(image, m, {}));
+  const Correspondence corr = correspond(poses, cv::Mat(), cv::Mat());
+  ASSERT_GT(corr.anchors.size(), 64);
+  ASSERT_EQ(static_cast<Eigen::Index>(corr.source.size()), corr.anchors.size());
+  EXPECT_EQ(count_crossing_paths(corr.anchors), 0);
+  int silhouette = 0;
+  for (Eigen::Index i = 0; i < corr.anchors.size(); ++i) {
+    if (corr.source[static_cast<std::size_t>(i)] == AnchorSource::ring) {
+      EXPECT_TRUE(corr.anchors.from.row(i).isApprox(corr.anchors.to.row(i)));
+    }
+    if (corr.source[static_cast<std::size_t>(i)] == AnchorSource::silhouette) {
+      ++silhouette;
+      // Every silhouette target lies on B's silhouette.
+      const Eigen::RowVector2d b = corr.anchors.to.row(i);
+      EXPECT_LT((corr.contours_b[0].rowwise() - b).rowwise().norm().minCoeff(), 1e-6);
+    }
+  }
+  EXPECT_GT(silhouette, 32);
+}
+
+TEST(Correspond, TwoPicturesOfATranslatedCharacterGiveTheTranslation) {
+  test::SyntheticCharacter c = test::make_synthetic_character({260, 220});
+  // Texture on the character, so that the dense registration has something to hold on to.
+  cv::Mat texture(c.bgr.size(), CV_8UC3);
+  cv::randu(texture, 0, 60);
+  cv::GaussianBlur(texture, texture, cv::Size(5, 5), 0);
+  cv::add(c.bgr, texture, c.bgr, c.mask);
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 6, 0, 1, 4);
+  cv::Mat bgr_b, mask_b;
+  cv::warpAffine(c.bgr, bgr_b, shift, c.bgr.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  cv::warpAffine(c.mask, mask_b, shift, c.mask.size(), cv::INTER_NEAREST);
+  // Same background in both pictures: paste B's character over A's background.
+  cv::Mat b = c.bgr.clone();
+  bgr_b.copyTo(b, mask_b);
+  const KeyPoses poses = make_two_picture_poses(Image{c.bgr, cv::Mat()}, matte_of(c.mask), Image{b, cv::Mat()}, matte_of(mask_b));
+  const Correspondence corr = correspond(poses, cv::Mat(), cv::Mat());
+  std::vector<double> errors;
+  for (Eigen::Index i = 0; i < corr.anchors.size(); ++i) {
+    const AnchorSource s = corr.source[static_cast<std::size_t>(i)];
+    if (s != AnchorSource::silhouette && s != AnchorSource::flow) continue;
+    errors.push_back((corr.anchors.to.row(i) - corr.anchors.from.row(i) - Eigen::RowVector2d(6, 4)).norm());
+  }
+  ASSERT_GT(errors.size(), 50u);
+  std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
+  EXPECT_LT(errors[errors.size() / 2], 1.0);
+}
+
+TEST(Correspond, SecondPoseOfAnotherSizeIsAnInputError) {
+  const test::SyntheticCharacter a = test::make_synthetic_character({100, 80});
+  const test::SyntheticCharacter b = test::make_synthetic_character({90, 80});
+  EXPECT_THROW(make_two_picture_poses(Image{a.bgr, {}}, matte_of(a.mask), Image{b.bgr, {}}, matte_of(b.mask)), Error);
+}
+
+}  // namespace
+}  // namespace charanim
