@@ -14,6 +14,7 @@
 #include "charanim/io/atomic_file.hpp"
 #include "charanim/render/frame_renderer.hpp"
 #include "charanim/render/quality.hpp"
+#include "charanim/warp/fold_guard.hpp"
 #include "charanim/version.hpp"
 
 namespace charanim {
@@ -161,6 +162,11 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
     report.fit_backward = fit_report(backward);
     d_ab = ab.displacement_on_grid(image.size());
     d_ba = ba.displacement_on_grid(image.size());
+    // Fold prevention at the source: damp a field that would fold inside the character.
+    report.fold_damping_ab = fold_free_scale(d_ab, poses.a.alpha > 0);
+    report.fold_damping_ba = fold_free_scale(d_ba, poses.b.alpha > 0);
+    if (report.fold_damping_ab < 1) d_ab *= report.fold_damping_ab;
+    if (report.fold_damping_ba < 1) d_ba *= report.fold_damping_ba;
   }
   report.timings_ms.fit = lap.lap_ms();
 

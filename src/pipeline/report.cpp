@@ -32,6 +32,8 @@ std::string to_json(const AnimateReport& r) {
   // `fit` is the forward field A → B (DESIGN); the backward field is reported beside it.
   j["fit"] = fit_json(r.fit_forward);
   j["fit_backward"] = fit_json(r.fit_backward);
+  j["fit"]["fold_damping"] = r.fold_damping_ab;
+  j["fit_backward"]["fold_damping"] = r.fold_damping_ba;
   j["frames"] = r.frames;
   j["fps"] = r.fps;
   j["quality"] = {{"foldover_fraction", optional_number(r.foldover_fraction)},

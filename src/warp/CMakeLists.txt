@@ -1,1 +1,1 @@
-target_sources(charanim PRIVATE inverse_map.cpp)
+target_sources(charanim PRIVATE fold_guard.cpp inverse_map.cpp)

@@ -33,6 +33,8 @@ struct AnimateReport {
   } timings_ms;
   FitReport fit_forward;   // A → B
   FitReport fit_backward;  // B → A
+  double fold_damping_ab = 1;  // global factor applied to D_AB so that it does not fold (1 = none)
+  double fold_damping_ba = 1;
   int frames = 0;
   double fps = 0;
   std::optional<double> foldover_fraction;

@@ -1,1 +1,1 @@
-target_sources(charanim_tests PRIVATE inverse_map_test.cpp)
+target_sources(charanim_tests PRIVATE fold_guard_test.cpp inverse_map_test.cpp)
