@@ -195,6 +195,54 @@ std::vector<FeatureBlock> blocks_in_part(const std::vector<Contour>& contours, d
   return kept;
 }
 
+// Order-preserving alignment of two closed sample lists that start at nearby points (dynamic
+// time warping, cost = distance): for each sample of `a`, the index of its partner in `b`. Both
+// run in the same direction, so the partners advance monotonically — the direction of travel
+// is kept — while each sample pairs with a nearby one: a nearly symmetric silhouette barely
+// moves under its mirror, and a protrusion without a twin is stretched or squeezed along.
+std::vector<int> dtw_partners(const Contour& a, const Contour& b) {
+  const int n = static_cast<int>(a.rows()), m = static_cast<int>(b.rows());
+  std::vector<float> cost(static_cast<std::size_t>(n) * m);
+  auto at = [&](int i, int j) -> float& { return cost[static_cast<std::size_t>(i) * m + j]; };
+  const float inf = std::numeric_limits<float>::infinity();
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < m; ++j) {
+      const float d = static_cast<float>((a.row(i) - b.row(j)).norm());
+      float best = (i == 0 && j == 0) ? 0.0f : inf;
+      if (i > 0) best = std::min(best, at(i - 1, j));
+      if (j > 0) best = std::min(best, at(i, j - 1));
+      if (i > 0 && j > 0) best = std::min(best, at(i - 1, j - 1));
+      at(i, j) = d + best;
+    }
+  }
+  // Backtrack from (n − 1, m − 1); each sample of a takes the middle of its run of partners.
+  std::vector<int> lo(static_cast<std::size_t>(n), m), hi(static_cast<std::size_t>(n), -1);
+  int i = n - 1, j = m - 1;
+  while (true) {
+    lo[static_cast<std::size_t>(i)] = std::min(lo[static_cast<std::size_t>(i)], j);
+    hi[static_cast<std::size_t>(i)] = std::max(hi[static_cast<std::size_t>(i)], j);
+    if (i == 0 && j == 0) break;
+    if (i == 0) {
+      --j;
+    } else if (j == 0) {
+      --i;
+    } else {
+      const float diag = at(i - 1, j - 1), up = at(i - 1, j), left = at(i, j - 1);
+      if (diag <= up && diag <= left) {
+        --i;
+        --j;
+      } else if (up <= left) {
+        --i;
+      } else {
+        --j;
+      }
+    }
+  }
+  std::vector<int> partner(static_cast<std::size_t>(n));
+  for (int k = 0; k < n; ++k) partner[static_cast<std::size_t>(k)] = (lo[static_cast<std::size_t>(k)] + hi[static_cast<std::size_t>(k)]) / 2;
+  return partner;
+}
+
 // The point of the closed polyline `c` nearest to `q` (projection onto its segments).
 Eigen::Vector2d nearest_on_closed(const Contour& c, const Eigen::Vector2d& q) {
   Eigen::Vector2d best = c.row(0).transpose();
@@ -296,7 +344,20 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
   const Contour sil_a = resample_closed(clockwise(smooth_closed(traced_a, options.smoothing_radius)), count);
   const Contour sil_b = resample_closed(
       start_near(clockwise(smooth_closed(traced_b, options.smoothing_radius)), sil_a.row(0)), count);
-  const int shift = best_cyclic_shift(sil_a, sil_b);
+  // Mirror poses: order-preserving nearest alignment (B started at the sample nearest A's
+  // start). Two pictures: the best cyclic shift (then refined along the flow below).
+  std::vector<int> partner(static_cast<std::size_t>(count));
+  if (mirror) {
+    Eigen::Index nearest = 0;
+    (sil_b.rowwise() - sil_a.row(0)).rowwise().squaredNorm().minCoeff(&nearest);
+    Contour b_from_nearest(count, 2);
+    for (int k = 0; k < count; ++k) b_from_nearest.row(k) = sil_b.row((k + nearest) % count);
+    const std::vector<int> p = dtw_partners(sil_a, b_from_nearest);
+    for (int k = 0; k < count; ++k) partner[static_cast<std::size_t>(k)] = static_cast<int>((p[static_cast<std::size_t>(k)] + nearest) % count);
+  } else {
+    const int shift = best_cyclic_shift(sil_a, sil_b);
+    for (int k = 0; k < count; ++k) partner[static_cast<std::size_t>(k)] = (k + shift) % count;
+  }
   result.contours_a.push_back(sil_a);
   result.contours_b.push_back(sil_b);
 
@@ -387,7 +448,7 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
   for (int i = 0; i < count; ++i) {
     if (covered[static_cast<std::size_t>(i)]) continue;
     const Eigen::Vector2d a = sil_a.row(i).transpose();
-    Eigen::Vector2d b = sil_b.row((i + shift) % count).transpose();
+    Eigen::Vector2d b = sil_b.row(partner[static_cast<std::size_t>(i)]).transpose();
     if (mirror && poses.part.kind != "whole" && at_or_zero(poses.part.mask, a) == 0) {
       b = a;  // outside the moving part the silhouette stays
     } else if (!mirror) {

@@ -2,7 +2,8 @@
 // The correspondence stage (paper §5.2; DESIGN step 3): weighted anchor pairs (a_i in A, b_i in B)
 // from
 //   * the silhouettes, resampled at even arc length and aligned in the same direction of travel
-//     (best cyclic shift); in two-picture mode each sample is refined along the dense flow;
+//     (mirror poses: order-preserving nearest alignment by dynamic time warping; two pictures:
+//     best cyclic shift, then each sample refined along the dense flow);
 //   * feature blocks on the silhouette and the region boundaries inside the moving part,
 //     described by Tchebichef moments and matched under their spatial structure; a matched
 //     block's samples are carried to its twin by an orientation-preserving similarity;
