@@ -12,6 +12,12 @@ build/charanim animate build/example/wizard.png -o "$tmp/f.png" --frames 24 -q
 convert "$tmp"/f-000.png "$tmp"/f-003.png "$tmp"/f-006.png "$tmp"/f-009.png "$tmp"/f-012.png \
   -resize 50% +append docs/images/example_strip.png
 
+# What the correspondence stage sees (charanim inspect): matched feature blocks and the anchors.
+mkdir -p "$tmp/inspect"
+build/charanim inspect build/example/wizard.png -o "$tmp/inspect" -q
+convert "$tmp/inspect/4-matches.png" -resize 50% docs/images/example_matches.png
+convert "$tmp/inspect/5-anchors.png" -resize 60% docs/images/example_anchors.png
+
 {
   echo '<!-- help:begin -->'
   echo '```text'
