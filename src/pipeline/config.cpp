@@ -50,6 +50,13 @@ template <class V> void fields(V& v, CharacterRegionOptions& o) {
   v("select_ratio", o.select_ratio);
   v("min_score", o.min_score);
   v("link_distance", o.link_distance);
+  v("min_candidate_fraction", o.min_candidate_fraction);
+  v("phase_contact", o.phase_contact);
+  v("background_contact", o.background_contact);
+  v("contact_sigma", o.contact_sigma);
+  v("geodesic_sigma", o.geodesic_sigma);
+  v("geodesic_clip", o.geodesic_clip);
+  v("contrast_spatial_sigma", o.contrast_spatial_sigma);
 }
 
 template <class V> void fields(V& v, GrabCutRefineOptions& o) {
@@ -111,6 +118,7 @@ template <class V> void fields(V& v, BlockMatchOptions& o) {
   v("unmatched_cost", o.unmatched_cost);
   v("part_diagonal", o.part_diagonal);
   v("candidates_per_block", o.candidates_per_block);
+  v("orientation_weight", o.orientation_weight);
 }
 
 template <class V> void fields(V& v, CorrespondOptions& o) {
@@ -150,6 +158,7 @@ template <class V> void fields(V& v, ErbfOptions& o) {
   v("refine_anchors", o.refine_anchors);
   v("loss", o.loss);
   v("loss_scale", o.loss_scale);
+  v("circular_start", o.circular_start);
 }
 
 template <class V> void fields(V& v, InverseMapOptions& o) {
