@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "charanim/core/error.hpp"
+#include "charanim/warp/fold_guard.hpp"
 
 namespace charanim {
 
@@ -36,20 +37,13 @@ double foldover_fraction(const cv::Mat& d, const cv::Mat& inside, std::span<cons
   CHARANIM_ASSERT(d.type() == CV_32FC2 && inside.type() == CV_8UC1 && inside.size() == d.size());
   std::int64_t total = 0, folded = 0;
   for (int y = 0; y < d.rows; ++y) {
-    const int y0 = std::max(0, y - 1), y1 = std::min(d.rows - 1, y + 1);
-    const cv::Vec2f* up = d.ptr<cv::Vec2f>(y0);
-    const cv::Vec2f* down = d.ptr<cv::Vec2f>(y1);
-    const cv::Vec2f* row = d.ptr<cv::Vec2f>(y);
     const std::uint8_t* in = inside.ptr<std::uint8_t>(y);
     for (int x = 0; x < d.cols; ++x) {
       if (!in[x]) continue;
       ++total;
-      const int x0 = std::max(0, x - 1), x1 = std::min(d.cols - 1, x + 1);
-      // Central differences of D; J(t) = I + t ∇D, det J = 1 + t tr∇D + t² det∇D.
-      const cv::Vec2f dx = (row[x1] - row[x0]) / std::max(1, x1 - x0);
-      const cv::Vec2f dy = (down[x] - up[x]) / std::max(1, y1 - y0);
-      const double tr = dx[0] + dy[1];
-      const double det = static_cast<double>(dx[0]) * dy[1] - static_cast<double>(dx[1]) * dy[0];
+      // J(t) = I + t ∇D, det J = 1 + t tr∇D + t² det∇D.
+      const GradientTerms g = displacement_gradient_terms(d, x, y);
+      const double tr = g.trace, det = g.det;
       for (double t : times) {
         if (1 + t * tr + t * t * det <= 0) {
           ++folded;

@@ -8,24 +8,26 @@
 
 namespace charanim {
 
+GradientTerms displacement_gradient_terms(const cv::Mat& d, int x, int y) {
+  const int y0 = std::max(0, y - 1), y1 = std::min(d.rows - 1, y + 1);
+  const int x0 = std::max(0, x - 1), x1 = std::min(d.cols - 1, x + 1);
+  const cv::Vec2f* row = d.ptr<cv::Vec2f>(y);
+  const cv::Vec2f dx = (row[x1] - row[x0]) / std::max(1, x1 - x0);
+  const cv::Vec2f dy = (d.ptr<cv::Vec2f>(y1)[x] - d.ptr<cv::Vec2f>(y0)[x]) / std::max(1, y1 - y0);
+  return {static_cast<double>(dx[0]) + dy[1],
+          static_cast<double>(dx[0]) * dy[1] - static_cast<double>(dx[1]) * dy[0]};
+}
+
 double fold_free_scale(const cv::Mat& d, const cv::Mat& inside, double margin) {
   CHARANIM_ASSERT(d.type() == CV_32FC2 && inside.type() == CV_8UC1 && inside.size() == d.size());
   CHARANIM_ASSERT(margin > 0 && margin <= 1);
   double limit = std::numeric_limits<double>::infinity();
   for (int y = 0; y < d.rows; ++y) {
-    const int y0 = std::max(0, y - 1), y1 = std::min(d.rows - 1, y + 1);
-    const cv::Vec2f* up = d.ptr<cv::Vec2f>(y0);
-    const cv::Vec2f* down = d.ptr<cv::Vec2f>(y1);
-    const cv::Vec2f* row = d.ptr<cv::Vec2f>(y);
     const std::uint8_t* in = inside.ptr<std::uint8_t>(y);
     for (int x = 0; x < d.cols; ++x) {
       if (!in[x]) continue;
-      const int x0 = std::max(0, x - 1), x1 = std::min(d.cols - 1, x + 1);
-      // Same central differences as foldover_fraction (METRICS.md).
-      const cv::Vec2f dx = (row[x1] - row[x0]) / std::max(1, x1 - x0);
-      const cv::Vec2f dy = (down[x] - up[x]) / std::max(1, y1 - y0);
-      const double b = dx[0] + dy[1];
-      const double a = static_cast<double>(dx[0]) * dy[1] - static_cast<double>(dx[1]) * dy[0];
+      const GradientTerms g = displacement_gradient_terms(d, x, y);
+      const double b = g.trace, a = g.det;
       // Smallest positive root of 1 + b u + a u² = 0.
       double root = std::numeric_limits<double>::infinity();
       if (std::abs(a) < 1e-12) {

@@ -20,12 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 using test::run_cli;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test::slurp;
 
 std::vector<std::string> list_dir(const fs::path& folder) {
   std::vector<std::string> names;

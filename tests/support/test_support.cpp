@@ -50,14 +50,12 @@ std::vector<std::string> ScratchDir::files() const {
   return names;
 }
 
-namespace {
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
 }
-}  // namespace
 
 CliResult run_cli(const std::vector<std::string>& args) {
   ScratchDir dir;

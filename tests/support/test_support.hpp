@@ -55,6 +55,9 @@ struct SyntheticCharacter {
 };
 SyntheticCharacter make_synthetic_character(cv::Size size = {240, 200});
 
+// The whole content of a file ("" when it cannot be read).
+std::string slurp(const std::filesystem::path& path);
+
 // Number of lines in a text (a final line without a newline counts).
 int count_lines(const std::string& text);
 

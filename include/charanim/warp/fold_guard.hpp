@@ -15,6 +15,15 @@
 
 namespace charanim {
 
+// Trace and determinant of ∇D at pixel (x, y) by central differences (one-sided at the border),
+// so that det(I + u∇D) = 1 + u·trace + u²·det. The one definition behind foldover_fraction
+// (METRICS.md) and fold_free_scale.
+struct GradientTerms {
+  double trace = 0;
+  double det = 0;
+};
+GradientTerms displacement_gradient_terms(const cv::Mat& displacement, int x, int y);
+
 // The largest s ∈ (0, 1] (times `margin`) for which x ↦ x + u·D(x) has a positive Jacobian
 // determinant at every pixel of `inside` (CV_8UC1, non-zero = counted) for all u ∈ [0, s].
 // D is CV_32FC2. Returns 1 when D never folds there.
