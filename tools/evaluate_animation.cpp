@@ -10,7 +10,10 @@
 //             (preset MEDIUM) on the same pair.
 //
 // Usage: evaluate_animation mirror|twopose [DATA_DIR] [--only SUBSTRING] [--no-detail]
-//        [--kernels N] [--config FILE.json]   (the last three change the options of every run)
+//        [--kernels N] [--config FILE.json]   (these three change the options of every run)
+//        [--error-pictures DIR]   (twopose: DIR/NAME.epe.png — A in grey with the end-point error
+//                                  of charanim's field (left) and of DIS (right), 0 → 8 px and up
+//                                  in the JET colour map)
 
 #include <algorithm>
 #include <chrono>
@@ -35,6 +38,24 @@ using namespace charanim;
 namespace {
 
 AnimateOptions base_options;  // defaults, or as changed on the command line
+fs::path error_pictures;      // twopose: where to write the error pictures (empty: none)
+
+// A's grey picture with the end-point error (px, NaN outside the measured pixels) laid over it.
+cv::Mat error_picture(const cv::Mat& grey, const cv::Mat& error) {
+  cv::Mat scaled(error.size(), CV_8UC1), colour, base;
+  for (int y = 0; y < error.rows; ++y)
+    for (int x = 0; x < error.cols; ++x) {
+      const float e = error.at<float>(y, x);
+      scaled.at<std::uint8_t>(y, x) =
+          std::isnan(e) ? 0 : cv::saturate_cast<std::uint8_t>(e * 255.0f / 8.0f);
+    }
+  cv::applyColorMap(scaled, colour, cv::COLORMAP_JET);
+  cv::cvtColor(grey, base, cv::COLOR_GRAY2BGR);
+  for (int y = 0; y < error.rows; ++y)
+    for (int x = 0; x < error.cols; ++x)
+      if (!std::isnan(error.at<float>(y, x))) base.at<cv::Vec3b>(y, x) = colour.at<cv::Vec3b>(y, x);
+  return base;
+}
 
 double median(std::vector<double> v) {
   if (v.empty()) return NAN;
@@ -166,6 +187,8 @@ int twopose(const fs::path& data, const std::string& only) {
     if (r.exit_code == 0) field = cv::readOpticalFlow(flo.string());
     double e_ours = 0, e_dis = 0;
     int count = 0;
+    cv::Mat err_ours(mask.size(), CV_32FC1, cv::Scalar(NAN)),
+        err_dis(mask.size(), CV_32FC1, cv::Scalar(NAN));
     for (int y = 0; y < mask.rows; ++y)
       for (int x = 0; x < mask.cols; ++x) {
         if (mask.at<std::uint8_t>(y, x) < 128) continue;
@@ -173,12 +196,19 @@ int twopose(const fs::path& data, const std::string& only) {
         if (!t) continue;
         ++count;
         const cv::Vec2f d = dis.at<cv::Vec2f>(y, x);
-        e_dis += std::hypot(d[0] - (*t)[0], d[1] - (*t)[1]);
+        err_dis.at<float>(y, x) = std::hypot(d[0] - (*t)[0], d[1] - (*t)[1]);
+        e_dis += err_dis.at<float>(y, x);
         if (!field.empty()) {
           const cv::Vec2f f = field.at<cv::Vec2f>(y, x);
-          e_ours += std::hypot(f[0] - (*t)[0], f[1] - (*t)[1]);
+          err_ours.at<float>(y, x) = std::hypot(f[0] - (*t)[0], f[1] - (*t)[1]);
+          e_ours += err_ours.at<float>(y, x);
         }
       }
+    if (!error_pictures.empty()) {
+      cv::Mat sheet;
+      cv::hconcat(error_picture(grey_a, err_ours), error_picture(grey_a, err_dis), sheet);
+      cv::imwrite((error_pictures / (n + ".epe.png")).string(), sheet);
+    }
     e_dis /= std::max(1, count);
     e_ours /= std::max(1, count);
     dis_all.push_back(e_dis);
@@ -216,6 +246,9 @@ int main(int argc, char** argv) {
       base_options.detail = false;
     } else if (a == "--kernels" && i + 1 < argc) {
       base_options.fit.kernels = std::stoi(argv[++i]);
+    } else if (a == "--error-pictures" && i + 1 < argc) {
+      error_pictures = argv[++i];
+      fs::create_directories(error_pictures);
     } else if (a == "--config" && i + 1 < argc) {
       load_config_file(argv[++i], base_options);
     } else {

@@ -93,13 +93,18 @@ int run_extract(ExtractCli& cli) {
         {"source", matte.source},
         {"box", rect(matte.box)},
         {"working_box", rect(s.working_box)},
+        {"box_from", s.box_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.box_from)},
+        {"box_candidates", s.box_candidates},
         {"area", cv::countNonZero(matte.alpha >= 128)},
         {"phases", s.phases},
         {"regions", s.regions},
         {"character_regions", s.character_regions},
         {"timings_ms",
-         {{"read", read_ms}, {"regions", s.regions_ms}, {"grabcut", s.grabcut_ms},
-          {"refine", s.refine_ms}, {"extract", s.total_ms}}}};
+         {{"read", read_ms},
+          {"regions", s.regions_ms},
+          {"grabcut", s.grabcut_ms},
+          {"refine", s.refine_ms},
+          {"extract", s.total_ms}}}};
     report_file->write(j.dump(2) + "\n");
   }
   matte_file.commit();

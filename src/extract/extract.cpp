@@ -4,6 +4,7 @@
 #include <chrono>
 #include <climits>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 #include <opencv2/imgproc.hpp>
@@ -19,6 +20,7 @@ std::optional<std::string> ExtractOptions::validate() const {
                               check_range("region_size", region_size, 32, 2048),
                               check_range("split_depth", split_depth, 1, 4),
                               check_range("box_padding", box_padding, 0.0, 0.5),
+                              check_range("choice_size", choice_size, 32, 1024),
                               check_range("uniform_stddev", uniform_stddev, 0.0, 128.0),
                               chan_vese.validate(), regions.validate(), grabcut.validate(),
                               soft.validate()}))
@@ -114,9 +116,97 @@ cv::Mat nearest(const cv::Mat& m, cv::Size size) {
   return out;
 }
 
-// The pixels that start GrabCut's first pass as "probably the character" (grabcut_refine.hpp):
-// the chosen character regions; the rest of the box starts as probable background.
-cv::Mat likely_character(const CharacterRegions& r) { return r.character.clone(); }
+// How well a hard matte `fg` (CV_8U, 0/255) of `bgr` reads as the whole character in front of
+// a background, higher is better. Three penalties, each a share in [0, 1]:
+//  - the overlap of the two sides' colour distributions (histogram intersection, 8 bins per
+//    channel: 0 = no colour in common, 1 = the same distribution);
+//  - the share of the picture's frame the character covers (a character is framed by
+//    background; a matte that runs along the frame has taken the background in);
+//  - the share of the picture left outside the matte in colours the frame does not have
+//    (something that is not background was left out: a matte of half the character).
+double box_score(const cv::Mat& bgr, const cv::Mat& fg) {
+  const int W = bgr.cols, H = bgr.rows;
+  const int band = std::max(1, static_cast<int>(std::lround(0.03 * std::min(W, H))));
+  std::vector<double> in(512, 0.0), out(512, 0.0), frame_colours(512, 0.0);
+  double n_in = 0, n_out = 0, n_band = 0;
+  auto bin_of = [](const cv::Vec3b& c) { return (c[0] >> 5) * 64 + (c[1] >> 5) * 8 + (c[2] >> 5); };
+  for (int y = 0; y < H; ++y) {
+    const cv::Vec3b* p = bgr.ptr<cv::Vec3b>(y);
+    const std::uint8_t* m = fg.ptr<std::uint8_t>(y);
+    for (int x = 0; x < W; ++x) {
+      const int bin = bin_of(p[x]);
+      if (m[x]) {
+        in[bin] += 1;
+        n_in += 1;
+      } else {
+        out[bin] += 1;
+        n_out += 1;
+      }
+      if (x < band || y < band || x >= W - band || y >= H - band) {
+        frame_colours[bin] += 1;
+        n_band += 1;
+      }
+    }
+  }
+  if (n_in == 0 || n_out == 0) return -std::numeric_limits<double>::infinity();
+  double overlap = 0, left_out = 0;
+  for (int k = 0; k < 512; ++k) {
+    overlap += std::min(in[k] / n_in, out[k] / n_out);
+    if (frame_colours[k] < 0.002 * n_band) left_out += out[k];
+  }
+  double frame = 0;
+  for (int x = 0; x < W; ++x)
+    frame += (fg.at<std::uint8_t>(0, x) > 0) + (fg.at<std::uint8_t>(H - 1, x) > 0);
+  for (int y = 0; y < H; ++y)
+    frame += (fg.at<std::uint8_t>(y, 0) > 0) + (fg.at<std::uint8_t>(y, W - 1) > 0);
+  return -overlap - frame / (2.0 * (W + H)) - left_out / (n_in + n_out);
+}
+
+// A box inset by `margin` (share of each side) from the frame of `size`.
+cv::Rect centred_box(cv::Size size, double margin) {
+  const int mx = static_cast<int>(std::lround(margin * size.width));
+  const int my = static_cast<int>(std::lround(margin * size.height));
+  return cv::Rect(mx, my, size.width - 2 * mx, size.height - 2 * my);
+}
+
+struct BoxChoice {
+  cv::Rect box;          // at the size of the picture given to choose_box
+  cv::Mat fg;            // the quick GrabCut's character (0/255) at that size
+  bool regions = false;  // the regions' own box won
+};
+
+// Tries each candidate box with a quick GrabCut (rect mode, the given iterations) on `bgr` and
+// keeps the best by box_score. The first candidate is the regions' box.
+BoxChoice choose_box(const cv::Mat& bgr, const std::vector<cv::Rect>& candidates, int iterations,
+                     std::uint64_t seed) {
+  BoxChoice best;
+  double best_score = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < candidates.size(); ++i) {
+    const cv::Rect box = candidates[i] & cv::Rect(0, 0, bgr.cols, bgr.rows);
+    if (box.width < 4 || box.height < 4) continue;
+    SeededRng rng(seed);  // each candidate from the same seed: the choice does not depend on order
+    GrabCutInput quick;
+    quick.bgr = bgr;
+    quick.box = box;
+    GrabCutRefineOptions o;
+    o.rect_iterations = iterations;
+    o.constrain = false;
+    cv::Mat fg;
+    try {
+      fg = grabcut_refine(quick, o);
+    } catch (const Error&) {
+      continue;  // this box holds nothing GrabCut keeps
+    }
+    const double score = box_score(bgr, fg);
+    if (score > best_score) {
+      best_score = score;
+      best.box = box;
+      best.fg = fg;
+      best.regions = i == 0;
+    }
+  }
+  return best;
+}
 
 }  // namespace
 
@@ -206,7 +296,35 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     gc.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
     gc.sure_fg = nearest(regions.character, wsize);
     gc.sure_bg = nearest(regions.background, wsize);
-    gc.likely_fg = nearest(likely_character(regions), wsize);
+    gc.likely_fg = nearest(regions.character, wsize);  // GrabCut's first pass starts from them
+    if (options.choose_box) {
+      const double cs = std::min(1.0, static_cast<double>(options.choice_size) / long_side);
+      const cv::Mat quick = resized(image.bgr, cs);
+      const cv::Size qsize = quick.size();
+      const int qpad = std::max(
+          1,
+          static_cast<int>(std::lround(options.box_padding * std::max(qsize.width, qsize.height))));
+      const std::vector<cv::Rect> candidates = {
+          padded(scale_rect(regions.box, cs / rs, qsize), qpad, qsize), centred_box(qsize, 0.03),
+          centred_box(qsize, 0.15)};
+      const BoxChoice chosen =
+          choose_box(quick, candidates, options.grabcut.rect_iterations, options.seed);
+      summary.box_candidates = static_cast<int>(candidates.size());
+      if (!chosen.fg.empty() && !chosen.regions) {
+        // Another box won: the regions chosen as the character are not trusted as seeds; the
+        // quick GrabCut's character starts the first pass, and background regions stay definite
+        // background only away from it.
+        gc.box = padded(scale_rect(chosen.box, ws / cs, wsize), pad, wsize);
+        gc.likely_fg = nearest(chosen.fg, wsize);
+        gc.sure_fg = gc.likely_fg & nearest(regions.character, wsize);
+        cv::Mat near_fg;
+        cv::dilate(gc.likely_fg, near_fg, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+        gc.sure_bg = nearest(regions.background, wsize) & ~near_fg;
+        summary.box_from = "centred";
+      } else {
+        summary.box_from = "regions";
+      }
+    }
     matte.source = "level-set-grabcut";
   }
   summary.working_box = scale_rect(gc.box, 1.0 / ws, full);

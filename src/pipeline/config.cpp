@@ -85,6 +85,8 @@ template <class V> void fields(V& v, ExtractOptions& o) {
   v("region_size", o.region_size);
   v("split_depth", o.split_depth);
   v("box_padding", o.box_padding);
+  v("choose_box", o.choose_box);
+  v("choice_size", o.choice_size);
   v("uniform_stddev", o.uniform_stddev);
   v("chan_vese", o.chan_vese);
   v("regions", o.regions);

@@ -4,7 +4,10 @@
 //  1. Chan–Vese regions (chan_vese.hpp) on a small copy of the picture (`region_size`).
 //  2. The character regions (character_regions.hpp): background = the phase that dominates the
 //     border; the character = the best-scoring group of the other regions. Their box starts
-//     GrabCut with no user input.
+//     GrabCut with no user input — or, with `choose_box`, one of a few candidate boxes (the
+//     regions' box and boxes centred in the frame), each tried with a quick GrabCut on a
+//     small copy (`choice_size`); the one whose character and background are most distinct in
+//     colour and whose character touches the frame least is kept (`box_score` in extract.cpp).
 //  3. Constraints (grabcut_refine.hpp): eroded region interiors are definite foreground, the
 //     outside of the box and the background regions definite background; GrabCut runs again.
 //     Both GrabCut passes run at `working_size`.
@@ -33,6 +36,8 @@ struct ExtractSummary {
   int regions = 0;             // regions (connected, not specks)
   int character_regions = 0;   // regions chosen as the character
   cv::Rect working_box;        // the box that started GrabCut, at full size
+  int box_candidates = 0;      // boxes tried (choose_box), 0 when only the regions' box was used
+  std::string box_from;        // "regions" or "centred": which candidate won (empty: no choice)
   double regions_ms = 0;       // Chan–Vese + region choice
   double grabcut_ms = 0;       // both GrabCut passes
   double refine_ms = 0;        // full-size upsampling and soft alpha
@@ -53,6 +58,8 @@ struct ExtractOptions {
   int region_size = 200;             // long side, in pixels, at which Chan–Vese runs
   int split_depth = 2;               // Chan–Vese two-phase splitting levels (2^depth phases at most)
   double box_padding = 0.03;         // padding of the character box, share of the long side
+  bool choose_box = true;            // try centred boxes beside the regions' box, keep the best
+  int choice_size = 200;             // long side, in pixels, of the quick GrabCuts that choose it
   double uniform_stddev = 2.0;       // a picture whose colours vary less than this (0–255) is blank
   ChanVeseOptions chan_vese;         // level set parameters
   CharacterRegionOptions regions;    // which regions are the character
