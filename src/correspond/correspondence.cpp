@@ -5,6 +5,7 @@
 #include <limits>
 #include <numeric>
 
+#include <Eigen/SVD>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
@@ -15,29 +16,40 @@
 namespace charanim {
 
 std::optional<std::string> CorrespondOptions::validate() const {
-  return first_problem(
-      {check_range("spacing", spacing, 0.5, 100.0), check_range("min_samples", min_samples, 8, 100000),
-       check_range("max_samples", max_samples, min_samples, 100000),
-       check_range("smoothing_radius", smoothing_radius, 0, 50),
-       check_range("min_region_perimeter", min_region_perimeter, 0.0, 1e6), blocks.validate(),
-       matching.validate(), check_range("max_block_rotation", max_block_rotation, 0.0, M_PI),
-       check_range("block_weight", block_weight, 0.0, 100.0), check_range("flow_step", flow_step, 1, 256),
-       check_range("flow_consistency_px", flow_consistency_px, 0.0, 100.0),
-       check_range("flow_weight", flow_weight, 0.0, 100.0),
-       check_range("flow_block_clearance", flow_block_clearance, 0.0, 10.0),
-       check_range("ring_distance", ring_distance, 0.0, 2.0), check_range("ring_spacing", ring_spacing, 1.0, 1000.0),
-       check_range("ring_weight", ring_weight, 0.0, 100.0), check_range("still_spacing", still_spacing, 1.0, 1000.0),
-       check_range("still_weight", still_weight, 0.0, 100.0)});
+  return first_problem({check_range("spacing", spacing, 0.5, 100.0),
+                        check_range("min_samples", min_samples, 8, 100000),
+                        check_range("max_samples", max_samples, min_samples, 100000),
+                        check_range("smoothing_radius", smoothing_radius, 0, 50),
+                        check_range("min_region_perimeter", min_region_perimeter, 0.0, 1e6),
+                        blocks.validate(), matching.validate(),
+                        check_range("max_block_rotation", max_block_rotation, 0.0, M_PI),
+                        check_range("block_weight", block_weight, 0.0, 100.0),
+                        check_range("flow_step", flow_step, 1, 256),
+                        check_range("flow_consistency_px", flow_consistency_px, 0.0, 100.0),
+                        check_range("flow_weight", flow_weight, 0.0, 100.0),
+                        check_range("flow_block_clearance", flow_block_clearance, 0.0, 10.0),
+                        check_range("prealign_sigma", prealign_sigma, 0.01, 2.0),
+                        check_range("ring_distance", ring_distance, 0.0, 2.0),
+                        check_range("ring_spacing", ring_spacing, 1.0, 1000.0),
+                        check_range("ring_weight", ring_weight, 0.0, 100.0),
+                        check_range("still_spacing", still_spacing, 1.0, 1000.0),
+                        check_range("still_weight", still_weight, 0.0, 100.0)});
 }
 
 const char* to_string(AnchorSource s) {
   switch (s) {
-    case AnchorSource::silhouette: return "silhouette";
-    case AnchorSource::block: return "block";
-    case AnchorSource::flow: return "flow";
-    case AnchorSource::ring: return "ring";
-    case AnchorSource::still: return "still";
-    case AnchorSource::handle: return "handle";
+    case AnchorSource::silhouette:
+      return "silhouette";
+    case AnchorSource::block:
+      return "block";
+    case AnchorSource::flow:
+      return "flow";
+    case AnchorSource::ring:
+      return "ring";
+    case AnchorSource::still:
+      return "still";
+    case AnchorSource::handle:
+      return "handle";
   }
   return "unknown";
 }
@@ -95,7 +107,8 @@ std::vector<Contour> region_contours(const cv::Mat& labels, const cv::Mat& part,
     cv::findContours(region, found, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
     for (const auto& f : found) {
       Contour c(static_cast<Eigen::Index>(f.size()), 2);
-      for (std::size_t i = 0; i < f.size(); ++i) c.row(static_cast<Eigen::Index>(i)) << f[i].x, f[i].y;
+      for (std::size_t i = 0; i < f.size(); ++i)
+        c.row(static_cast<Eigen::Index>(i)) << f[i].x, f[i].y;
       const double len = perimeter(c);
       if (len < min_perimeter) continue;
       out.push_back(resample_closed(clockwise(smooth_closed(c, smoothing)),
@@ -126,8 +139,8 @@ struct Similarity {
   }
 };
 
-Similarity fit_similarity(const std::vector<Eigen::Vector2d>& p, const std::vector<Eigen::Vector2d>& q,
-                          double max_rotation) {
+Similarity fit_similarity(const std::vector<Eigen::Vector2d>& p,
+                          const std::vector<Eigen::Vector2d>& q, double max_rotation) {
   Eigen::Vector2d pm = Eigen::Vector2d::Zero(), qm = Eigen::Vector2d::Zero();
   for (std::size_t i = 0; i < p.size(); ++i) {
     pm += p[i];
@@ -157,7 +170,8 @@ Similarity fit_similarity(const std::vector<Eigen::Vector2d>& p, const std::vect
 }
 
 // The samples of a block, in contour order.
-std::vector<Eigen::Vector2d> block_samples(const FeatureBlock& b, const std::vector<Contour>& contours) {
+std::vector<Eigen::Vector2d> block_samples(const FeatureBlock& b,
+                                           const std::vector<Contour>& contours) {
   const Contour& c = contours[static_cast<std::size_t>(b.contour)];
   std::vector<Eigen::Vector2d> out;
   const Eigen::Index n = c.rows();
@@ -239,7 +253,9 @@ std::vector<int> dtw_partners(const Contour& a, const Contour& b) {
     }
   }
   std::vector<int> partner(static_cast<std::size_t>(n));
-  for (int k = 0; k < n; ++k) partner[static_cast<std::size_t>(k)] = (lo[static_cast<std::size_t>(k)] + hi[static_cast<std::size_t>(k)]) / 2;
+  for (int k = 0; k < n; ++k)
+    partner[static_cast<std::size_t>(k)] =
+        (lo[static_cast<std::size_t>(k)] + hi[static_cast<std::size_t>(k)]) / 2;
   return partner;
 }
 
@@ -269,9 +285,11 @@ int remove_crossings(AnchorList& list) {
   std::vector<std::vector<int>> crosses(n);
   for (std::size_t i = 0; i < n; ++i) {
     if ((list.to[i] - list.from[i]).squaredNorm() < 1e-6) continue;
-    const Eigen::Vector2d lo_i = list.from[i].cwiseMin(list.to[i]), hi_i = list.from[i].cwiseMax(list.to[i]);
+    const Eigen::Vector2d lo_i = list.from[i].cwiseMin(list.to[i]),
+                          hi_i = list.from[i].cwiseMax(list.to[i]);
     for (std::size_t j = i + 1; j < n; ++j) {
-      const Eigen::Vector2d lo_j = list.from[j].cwiseMin(list.to[j]), hi_j = list.from[j].cwiseMax(list.to[j]);
+      const Eigen::Vector2d lo_j = list.from[j].cwiseMin(list.to[j]),
+                            hi_j = list.from[j].cwiseMax(list.to[j]);
       if ((lo_i.array() > hi_j.array()).any() || (lo_j.array() > hi_i.array()).any()) continue;
       if (segments_cross(list.from[i], list.to[i], list.from[j], list.to[j])) {
         crosses[i].push_back(static_cast<int>(j));
@@ -304,6 +322,411 @@ int remove_crossings(AnchorList& list) {
     if (!removed[i]) kept.add(list.from[i], list.to[i], list.weight[i], list.source[i]);
   list = std::move(kept);
   return dropped;
+}
+
+// Mirror poses, coarse level of the registration (a pre-alignment A → B that DIS then refines).
+// A map x ↦ x + d(x) with its inverse z ↦ z + e(z); both are built fold-free (below), so the
+// pre-alignment itself never reverses or folds the part (DESIGN "Orientation must be kept").
+struct CoarseField {
+  cv::Mat forward;  // d: A → B is x ↦ x + d(x), CV_32FC2, A's size
+  cv::Mat inverse;  // e: B → A is z ↦ z + e(z)
+};
+
+// exp(sign · v) of a grid velocity (node (i, j) at pixel (j·step, i·step)) as a displacement on
+// the same grid.
+cv::Mat exponential(const cv::Mat& velocity, int step, double sign) {
+  double largest = 0;  // spectral norm of ∇v, forward differences
+  for (int gy = 0; gy + 1 < velocity.rows; ++gy) {
+    for (int gx = 0; gx + 1 < velocity.cols; ++gx) {
+      const cv::Vec2f c = velocity.at<cv::Vec2f>(gy, gx);
+      const cv::Vec2f dx = (velocity.at<cv::Vec2f>(gy, gx + 1) - c) / step;
+      const cv::Vec2f dy = (velocity.at<cv::Vec2f>(gy + 1, gx) - c) / step;
+      Eigen::Matrix2d j;
+      j << dx[0], dy[0], dx[1], dy[1];
+      largest = std::max(largest, Eigen::JacobiSVD<Eigen::Matrix2d>(j).singularValues()(0));
+    }
+  }
+  int k = 0;
+  while (largest / std::ldexp(1.0, k) > 0.25 && k < 16) ++k;
+  cv::Mat u = velocity * (sign / std::ldexp(1.0, k));
+  for (int i = 0; i < k; ++i) {  // u ← u + u ∘ (x + u): φ ← φ ∘ φ
+    cv::Mat next(u.size(), CV_32FC2);
+    for (int gy = 0; gy < u.rows; ++gy) {
+      for (int gx = 0; gx < u.cols; ++gx) {
+        const cv::Vec2f here = u.at<cv::Vec2f>(gy, gx);
+        next.at<cv::Vec2f>(gy, gx) =
+            here + sample_field(u, gx + here[0] / step, gy + here[1] / step);
+      }
+    }
+    u = next;
+  }
+  return u;
+}
+
+// A grid displacement sampled at every pixel.
+cv::Mat upsampled(const cv::Mat& u, int step, cv::Size size) {
+  cv::Mat field(size, CV_32FC2);
+  for (int y = 0; y < size.height; ++y) {
+    cv::Vec2f* row = field.ptr<cv::Vec2f>(y);
+    for (int x = 0; x < size.width; ++x) {
+      row[x] = sample_field(u, static_cast<float>(x) / step, static_cast<float>(y) / step);
+    }
+  }
+  return field;
+}
+
+// A smooth velocity v (A → B) on a grid of step `step`, fitted to the partners `from` → `to` by
+// Gaussian kernel regression (Nadaraya–Watson, width `sigma`) — nonparametric regression as in
+// the paper (§5), but heavily smoothed: only the large, part-sized moves between A and its
+// mirror, far beyond the reach of DIS, are wanted here. Its exponential (scaling and squaring:
+// x ↦ x + v/2^k with |∇v|/2^k ≤ ¼ is fold-free, and so is its 2^k-fold composition) is the map:
+// where the partners' moves converge (an asymmetric part whose halves trade places under the
+// mirror) it squeezes instead of folding, and exp(−v) is its inverse.
+cv::Mat fitted_velocity(const std::vector<Eigen::Vector2d>& from,
+                        const std::vector<Eigen::Vector2d>& to, cv::Size size, double sigma,
+                        int step) {
+  const int gw = (size.width - 1) / step + 2, gh = (size.height - 1) / step + 2;
+  cv::Mat velocity(gh, gw, CV_32FC2);
+  const double inv2s2 = 1.0 / (2 * sigma * sigma);
+  std::vector<double> d2(from.size());
+  for (int gy = 0; gy < gh; ++gy) {
+    for (int gx = 0; gx < gw; ++gx) {
+      const Eigen::Vector2d u(gx * step, gy * step);
+      // Weights relative to the nearest sample's, so that they cannot all underflow far away.
+      double nearest = std::numeric_limits<double>::infinity();
+      for (std::size_t i = 0; i < from.size(); ++i)
+        nearest = std::min(nearest, d2[i] = (u - from[i]).squaredNorm());
+      double sw = 0;
+      Eigen::Vector2d sd = Eigen::Vector2d::Zero();
+      for (std::size_t i = 0; i < from.size(); ++i) {
+        const double w = std::exp(-(d2[i] - nearest) * inv2s2);
+        sw += w;
+        sd += w * (to[i] - from[i]);
+      }
+      sd /= sw;
+      velocity.at<cv::Vec2f>(gy, gx) =
+          cv::Vec2f(static_cast<float>(sd.x()), static_cast<float>(sd.y()));
+    }
+  }
+  return velocity;
+}
+
+// Premultiplied luminance (grey × alpha / 255) of a pose, CV_32F, scaled by `scale`.
+cv::Mat premultiplied(const cv::Mat& grey, const cv::Mat& alpha, double scale) {
+  cv::Mat g, a;
+  grey.convertTo(g, CV_32F);
+  alpha.convertTo(a, CV_32F, 1.0 / 255);
+  cv::Mat p = g.mul(a);
+  if (scale < 1) cv::resize(p, p, cv::Size(), scale, scale, cv::INTER_AREA);
+  return p;
+}
+
+// How badly B pulled back by the grid displacement `u` (full-size pixels, step `step`) overlays
+// A: mean |p_A(x) − p_B(x + u(x))| of the premultiplied luminance over A's character, at the
+// small scale of `pa`, `pb` (`scale` × full size), `inside` = A's alpha ≥ 128 there. This is
+// what a cross-dissolve of A with the pre-aligned B would show (METRICS.md ghosting).
+double overlay_cost(const cv::Mat& u, int step, const cv::Mat& pa, const cv::Mat& pb,
+                    const cv::Mat& inside, double scale) {
+  double sum = 0;
+  int n = 0;
+  for (int y = 0; y < pa.rows; ++y) {
+    for (int x = 0; x < pa.cols; ++x) {
+      if (!inside.at<std::uint8_t>(y, x)) continue;
+      const float fx = static_cast<float>((x + 0.5) / scale - 0.5),
+                  fy = static_cast<float>((y + 0.5) / scale - 0.5);
+      const cv::Vec2f d = u.empty() ? cv::Vec2f(0, 0) : sample_field(u, fx / step, fy / step);
+      const float bx = static_cast<float>((fx + d[0] + 0.5) * scale - 0.5),
+                  by = static_cast<float>((fy + d[1] + 0.5) * scale - 0.5);
+      float b = 0;
+      if (bx >= 0 && by >= 0 && bx <= pb.cols - 1 && by <= pb.rows - 1) {
+        const int x0 = std::min(static_cast<int>(bx), pb.cols - 2),
+                  y0 = std::min(static_cast<int>(by), pb.rows - 2);
+        const float ax = bx - x0, ay = by - y0;
+        b = (pb.at<float>(y0, x0) * (1 - ax) + pb.at<float>(y0, x0 + 1) * ax) * (1 - ay) +
+            (pb.at<float>(y0 + 1, x0) * (1 - ax) + pb.at<float>(y0 + 1, x0 + 1) * ax) * ay;
+      }
+      sum += std::abs(pa.at<float>(y, x) - b);
+      ++n;
+    }
+  }
+  return n > 0 ? sum / n : 0.0;
+}
+
+// Makes field.inverse exact to a small fraction of a pixel by a few Newton steps on
+// z = y + d(y) from its current guess, so that the forward–backward check on the composed flows
+// measures DIS, not the inversion.
+void refine_inverse(CoarseField& field) {
+  const cv::Size size = field.forward.size();
+  const cv::Mat& d = field.forward;
+  for (int y = 0; y < size.height; ++y) {
+    for (int x = 0; x < size.width; ++x) {
+      cv::Vec2f& e = field.inverse.at<cv::Vec2f>(y, x);
+      float py = static_cast<float>(y) + e[1], px = static_cast<float>(x) + e[0];
+      for (int it = 0; it < 4; ++it) {
+        const cv::Vec2f f = sample_field(d, px, py);
+        const float rx = px + f[0] - x, ry = py + f[1] - y;  // φ(p) − z
+        if (std::abs(rx) + std::abs(ry) < 1e-3f) break;
+        const cv::Vec2f fx = (sample_field(d, px + 1, py) - sample_field(d, px - 1, py)) * 0.5f;
+        const cv::Vec2f fy = (sample_field(d, px, py + 1) - sample_field(d, px, py - 1)) * 0.5f;
+        const float j00 = 1 + fx[0], j01 = fy[0], j10 = fx[1], j11 = 1 + fy[1];
+        const float det = j00 * j11 - j01 * j10;
+        if (!(det > 1e-3f)) break;
+        px -= (j11 * rx - j01 * ry) / det;
+        py -= (-j10 * rx + j00 * ry) / det;
+      }
+      e = cv::Vec2f(px - static_cast<float>(x), py - static_cast<float>(y));
+    }
+  }
+}
+
+// Mirror poses, the first guess of the pre-alignment for large moves: the silhouette's best
+// sliding, as a full-size displacement (empty when none overlays B on A better than the
+// identity). Candidates: A's silhouette paired with B's at every cyclic shift of their
+// arc-length samples (same direction of travel, so none reverses the silhouette), and the
+// order-preserving DTW partners; each fitted as a smooth fold-free map (above) and judged by how
+// well it overlays B on A, coarse to fine over the shift (coarse steps, then finer around the
+// best). Partners of samples outside a non-whole part stay put.
+cv::Mat silhouette_sliding(const KeyPoses& poses, const cv::Mat& grey_a, const cv::Mat& grey_b,
+                           const Contour& sil_a, const Contour& sil_b, const std::vector<int>& dtw,
+                           double sigma) {
+  const cv::Size size = grey_a.size();
+  const int n = static_cast<int>(sil_a.rows());
+  const int every = std::max(1, n / 200);  // the search fits to at most ~200 partners
+  auto partners = [&](int shift, int sub) {
+    std::pair<std::vector<Eigen::Vector2d>, std::vector<Eigen::Vector2d>> out;
+    for (int i = 0; i < n; i += sub) {
+      const Eigen::Vector2d a = sil_a.row(i).transpose();
+      const bool still = poses.part.kind != "whole" && at_or_zero(poses.part.mask, a) == 0;
+      const int j = shift < 0 ? dtw[static_cast<std::size_t>(i)] : (i + shift) % n;
+      out.first.push_back(a);
+      out.second.push_back(still ? a : Eigen::Vector2d(sil_b.row(j).transpose()));
+    }
+    return out;
+  };
+  const double scale = std::min(1.0, 128.0 / std::max(size.width, size.height));
+  const cv::Mat pa = premultiplied(grey_a, poses.a.alpha, scale),
+                pb = premultiplied(grey_b, poses.b.alpha, scale);
+  cv::Mat small_alpha;
+  cv::resize(poses.a.alpha, small_alpha, pa.size(), 0, 0, cv::INTER_AREA);
+  const cv::Mat inside = small_alpha >= 128;
+  const int search_step = std::max(2, static_cast<int>(sigma / 2));
+  auto cost_of = [&](int shift) {
+    const auto [from, to] = partners(shift, every);
+    return overlay_cost(
+        exponential(fitted_velocity(from, to, size, sigma, search_step), search_step, 1.0),
+        search_step, pa, pb, inside, scale);
+  };
+  const double identity = overlay_cost(cv::Mat(), 1, pa, pb, inside, scale);
+  int best = -1;
+  double best_cost = cost_of(-1);
+  const int coarse_step = std::max(1, n / 24);
+  int best_shift = 0;
+  double best_shift_cost = std::numeric_limits<double>::infinity();
+  for (int s = 0; s < n; s += coarse_step) {
+    const double c = cost_of(s);
+    if (c < best_shift_cost) {
+      best_shift_cost = c;
+      best_shift = s;
+    }
+  }
+  const int fine_step = std::max(1, coarse_step / 4);
+  const int centre = best_shift;
+  for (int k = -coarse_step + fine_step; k < coarse_step; k += fine_step) {
+    if (k == 0) continue;
+    const int s = ((centre + k) % n + n) % n;
+    const double c = cost_of(s);
+    if (c < best_shift_cost) {
+      best_shift_cost = c;
+      best_shift = s;
+    }
+  }
+  if (best_shift_cost < best_cost) {
+    best_cost = best_shift_cost;
+    best = best_shift;
+  }
+  if (best_cost >= identity) return {};
+  const int step = std::max(2, static_cast<int>(sigma / 4));
+  const auto [from, to] = partners(best, 1);
+  return upsampled(exponential(fitted_velocity(from, to, size, sigma, step), step, 1.0), step,
+                   size);
+}
+
+// Spatial gradient of a CV_32F picture (central differences), as CV_32FC2.
+cv::Mat gradient(const cv::Mat& p) {
+  cv::Mat gx, gy, g;
+  cv::Sobel(p, gx, CV_32F, 1, 0, 1, 0.5);
+  cv::Sobel(p, gy, CV_32F, 0, 1, 1, 0.5);
+  cv::merge(std::vector<cv::Mat>{gx, gy}, g);
+  return g;
+}
+
+// `p` pulled back by the displacement d: out(x) = p(x + d(x)).
+cv::Mat pulled_back(const cv::Mat& p, const cv::Mat& d) {
+  cv::Mat map(d.size(), CV_32FC2), out;
+  for (int y = 0; y < d.rows; ++y)
+    for (int x = 0; x < d.cols; ++x)
+      map.at<cv::Vec2f>(y, x) =
+          d.at<cv::Vec2f>(y, x) + cv::Vec2f(static_cast<float>(x), static_cast<float>(y));
+  cv::remap(p, out, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+  return out;
+}
+
+// Smallest Jacobian determinant of x ↦ x + d(x) (central differences) where `where` ≠ 0.
+double smallest_jacobian(const cv::Mat& d, const cv::Mat& where) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (int y = 1; y + 1 < d.rows; ++y)
+    for (int x = 1; x + 1 < d.cols; ++x) {
+      if (!where.at<std::uint8_t>(y, x)) continue;
+      const cv::Vec2f dx = (d.at<cv::Vec2f>(y, x + 1) - d.at<cv::Vec2f>(y, x - 1)) * 0.5f;
+      const cv::Vec2f dy = (d.at<cv::Vec2f>(y + 1, x) - d.at<cv::Vec2f>(y - 1, x)) * 0.5f;
+      lowest = std::min(lowest, static_cast<double>((1 + dx[0]) * (1 + dy[1]) - dy[0] * dx[1]));
+    }
+  return lowest;
+}
+
+// Mirror poses, coarse level by appearance: diffeomorphic demons (Thirion's force, each update
+// smoothed by a Gaussian of width `sigma` and composed, Vercauteren et al. 2009) on the
+// premultiplied luminance, coarse to fine on a small pyramid (longest side 64, 128, 256 px),
+// from `start` (a full-size displacement, or empty for the identity): B(x + d(x)) ≈ A(x) with
+// a smooth d. Each update moves at most half a pixel before smoothing, so each step is close to
+// the identity and the composition stays orientation-preserving; a final Jacobian check on and
+// around A's character turns away any fold that remains (DESIGN "Orientation must be kept").
+// Kept only when it overlays B on A clearly better than the identity (mean |p_A − p_B ∘ φ|
+// at most 90 % of the identity's, returned in `cost`; otherwise empty and +∞).
+CoarseField demons_prealignment(const KeyPoses& poses, const cv::Mat& grey_a, const cv::Mat& grey_b,
+                                double sigma, const cv::Mat& start, double* cost) {
+  *cost = std::numeric_limits<double>::infinity();
+  const cv::Size size = grey_a.size();
+  const int longest = std::max(size.width, size.height);
+  cv::Mat d;  // displacement at the current level, in its pixels
+  double scale = 1;
+  if (!start.empty()) d = start.clone();  // full-size pixels (scale 1), resized below
+  for (const int side : {64, 128, 256}) {
+    const double level_scale = std::min(1.0, static_cast<double>(side) / longest);
+    const cv::Mat pa = premultiplied(grey_a, poses.a.alpha, level_scale);
+    const cv::Mat pb = premultiplied(grey_b, poses.b.alpha, level_scale);
+    if (d.empty()) {
+      d = cv::Mat::zeros(pa.size(), CV_32FC2);
+    } else {
+      cv::resize(d, d, pa.size(), 0, 0, cv::INTER_LINEAR);
+      d *= level_scale / scale;
+    }
+    scale = level_scale;
+    const double smooth = std::max(1.0, sigma * scale);  // the update's Gaussian, level pixels
+    const cv::Mat ga = gradient(pa);
+    const int iterations = side == 64 ? 80 : side == 128 ? 40 : 20;
+    for (int it = 0; it < iterations; ++it) {
+      const cv::Mat wb = pulled_back(pb, d);
+      const cv::Mat gb = gradient(wb);
+      cv::Mat u(d.size(), CV_32FC2);
+      for (int y = 0; y < d.rows; ++y)
+        for (int x = 0; x < d.cols; ++x) {
+          const float diff = pa.at<float>(y, x) - wb.at<float>(y, x);
+          const cv::Vec2f g = (ga.at<cv::Vec2f>(y, x) + gb.at<cv::Vec2f>(y, x)) * 0.5f;
+          const float denom = g.dot(g) + diff * diff + 1e-3f;
+          cv::Vec2f step = g * (diff / denom);
+          const float len = std::hypot(step[0], step[1]);
+          if (len > 0.5f) step *= 0.5f / len;
+          u.at<cv::Vec2f>(y, x) = step;
+        }
+      cv::GaussianBlur(u, u, cv::Size(), smooth);
+      // φ ← φ ∘ (x + u): d(x) ← u(x) + d(x + u(x)).
+      cv::Mat next(d.size(), CV_32FC2);
+      for (int y = 0; y < d.rows; ++y)
+        for (int x = 0; x < d.cols; ++x) {
+          const cv::Vec2f step = u.at<cv::Vec2f>(y, x);
+          next.at<cv::Vec2f>(y, x) = step + sample_field(d, x + step[0], y + step[1]);
+        }
+      d = next;
+    }
+  }
+  // Judge at the finest level: mean |p_A − p_B ∘ φ| over A's character against the identity's.
+  const cv::Mat pa = premultiplied(grey_a, poses.a.alpha, scale);
+  const cv::Mat pb = premultiplied(grey_b, poses.b.alpha, scale);
+  cv::Mat small_alpha;
+  cv::resize(poses.a.alpha, small_alpha, pa.size(), 0, 0, cv::INTER_AREA);
+  const cv::Mat inside = small_alpha >= 128;
+  const double identity = cv::mean(cv::abs(pa - pb), inside)[0];
+  const double aligned = cv::mean(cv::abs(pa - pulled_back(pb, d)), inside)[0];
+  // Folds matter where anchors are taken: on A's character, a margin around it included.
+  cv::Mat near;
+  cv::dilate(inside, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
+  const double jacobian = smallest_jacobian(d, near);
+  if (!(aligned < 0.9 * identity) || !(jacobian > 0.1)) return {};
+  *cost = aligned;
+  CoarseField field;
+  cv::resize(d, field.forward, size, 0, 0, cv::INTER_LINEAR);
+  field.forward *= 1.0 / scale;
+  // First guess of the inverse: e(z) = −d(z − d(z)); then Newton.
+  field.inverse.create(size, CV_32FC2);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) {
+      const cv::Vec2f f = field.forward.at<cv::Vec2f>(y, x);
+      field.inverse.at<cv::Vec2f>(y, x) = -sample_field(field.forward, x - f[0], y - f[1]);
+    }
+  refine_inverse(field);
+  return field;
+}
+
+// p + F(p) when the forward flow F and the backward flow G agree there (|F(p) + G(p + F(p))| ≤
+// `tolerance`).
+std::optional<Eigen::Vector2d> consistent_target(const cv::Mat& ab, const cv::Mat& ba,
+                                                 const Eigen::Vector2d& p, double tolerance) {
+  const cv::Vec2f f = sample_field(ab, static_cast<float>(p.x()), static_cast<float>(p.y()));
+  const Eigen::Vector2d q = p + Eigen::Vector2d(f[0], f[1]);
+  const cv::Vec2f g = sample_field(ba, static_cast<float>(q.x()), static_cast<float>(q.y()));
+  if (std::hypot(f[0] + g[0], f[1] + g[1]) > tolerance) return std::nullopt;
+  return q;
+}
+
+// How many pixels of `where` (every 4th row and column) have consistent flows.
+int consistent_count(const cv::Mat& ab, const cv::Mat& ba, const cv::Mat& where, double tolerance) {
+  int n = 0;
+  for (int y = 0; y < where.rows; y += 4)
+    for (int x = 0; x < where.cols; x += 4)
+      if (where.at<std::uint8_t>(y, x) &&
+          consistent_target(ab, ba, Eigen::Vector2d(x, y), tolerance))
+        ++n;
+  return n;
+}
+
+// Dense registration A → B and B → A by DIS (preset MEDIUM). With a coarse displacement
+// `coarse` (A → B, may be empty), coarse to fine: B is first pulled back onto A's frame,
+// B'(x) = B(x + c(x)), DIS registers A with B' (a small residual r, and s for B' → A), and the
+// results are composed into A → B: F(x) = r(x) + c(x + r(x)), and B → A: for z = y + c(y),
+// G(z) = y + s(y) − z. F(p) + G(p + F(p)) = r(p) + s(p + r(p)), so the forward–backward check
+// on the composed flows is the one on the residuals.
+void dense_registration(const cv::Mat& grey_a, const cv::Mat& grey_b, const CoarseField& pre,
+                        cv::Mat* ab, cv::Mat* ba) {
+  const cv::Mat& coarse = pre.forward;
+  cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
+  if (coarse.empty()) {
+    dis->calc(grey_a, grey_b, *ab);
+    dis->calc(grey_b, grey_a, *ba);
+    return;
+  }
+  const cv::Size size = grey_a.size();
+  cv::Mat map(size, CV_32FC2);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x)
+      map.at<cv::Vec2f>(y, x) =
+          cv::Vec2f(static_cast<float>(x), static_cast<float>(y)) + coarse.at<cv::Vec2f>(y, x);
+  cv::Mat aligned_b, r, s;
+  cv::remap(grey_b, aligned_b, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  dis->calc(grey_a, aligned_b, r);  // fresh outputs: DIS starts from zero on the residual
+  dis->calc(aligned_b, grey_a, s);
+  const cv::Mat& inverse = pre.inverse;
+  ab->create(size, CV_32FC2);
+  ba->create(size, CV_32FC2);
+  for (int y = 0; y < size.height; ++y) {
+    for (int x = 0; x < size.width; ++x) {
+      const cv::Vec2f rf = r.at<cv::Vec2f>(y, x);
+      ab->at<cv::Vec2f>(y, x) = rf + sample_field(coarse, x + rf[0], y + rf[1]);
+      const cv::Vec2f e = inverse.at<cv::Vec2f>(y, x);  // y_pre = z + e(z)
+      const cv::Vec2f sf = sample_field(s, x + e[0], y + e[1]);
+      ba->at<cv::Vec2f>(y, x) = e + sf;
+    }
+  }
 }
 
 }  // namespace
@@ -341,9 +764,11 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
   }
   const int count = std::clamp(static_cast<int>(perimeter(traced_a) / options.spacing),
                                options.min_samples, options.max_samples);
-  const Contour sil_a = resample_closed(clockwise(smooth_closed(traced_a, options.smoothing_radius)), count);
+  const Contour sil_a =
+      resample_closed(clockwise(smooth_closed(traced_a, options.smoothing_radius)), count);
   const Contour sil_b = resample_closed(
-      start_near(clockwise(smooth_closed(traced_b, options.smoothing_radius)), sil_a.row(0)), count);
+      start_near(clockwise(smooth_closed(traced_b, options.smoothing_radius)), sil_a.row(0)),
+      count);
   // Mirror poses: order-preserving nearest alignment (B started at the sample nearest A's
   // start). Two pictures: the best cyclic shift (then refined along the flow below).
   std::vector<int> partner(static_cast<std::size_t>(count));
@@ -353,7 +778,9 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
     Contour b_from_nearest(count, 2);
     for (int k = 0; k < count; ++k) b_from_nearest.row(k) = sil_b.row((k + nearest) % count);
     const std::vector<int> p = dtw_partners(sil_a, b_from_nearest);
-    for (int k = 0; k < count; ++k) partner[static_cast<std::size_t>(k)] = static_cast<int>((p[static_cast<std::size_t>(k)] + nearest) % count);
+    for (int k = 0; k < count; ++k)
+      partner[static_cast<std::size_t>(k)] =
+          static_cast<int>((p[static_cast<std::size_t>(k)] + nearest) % count);
   } else {
     const int shift = best_cyclic_shift(sil_a, sil_b);
     for (int k = 0; k < count; ++k) partner[static_cast<std::size_t>(k)] = (k + shift) % count;
@@ -376,8 +803,10 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
   cv::Mat grey_a, grey_b;
   cv::cvtColor(poses.a.bgr, grey_a, cv::COLOR_BGR2GRAY);
   cv::cvtColor(poses.b.bgr, grey_b, cv::COLOR_BGR2GRAY);
-  result.blocks_a = blocks_in_part(result.contours_a, options.spacing, grey_a, poses.part.mask, options.blocks);
-  result.blocks_b = blocks_in_part(result.contours_b, options.spacing, grey_b, poses.part.mask, options.blocks);
+  result.blocks_a =
+      blocks_in_part(result.contours_a, options.spacing, grey_a, poses.part.mask, options.blocks);
+  result.blocks_b =
+      blocks_in_part(result.contours_b, options.spacing, grey_b, poses.part.mask, options.blocks);
   BlockMatchOptions matching = options.matching;
   matching.mirror_aware = mirror;
   if (matching.part_diagonal <= 0) {
@@ -388,46 +817,77 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
   }
 
   // Block anchors: each matched block's samples carried by an orientation-preserving similarity.
-  std::vector<bool> covered(static_cast<std::size_t>(count), false);  // silhouette samples in blocks
-  std::vector<std::pair<Eigen::Vector2d, double>> moved_blocks;       // (A position, clearance)
+  std::vector<bool> covered(static_cast<std::size_t>(count),
+                            false);                              // silhouette samples in blocks
+  std::vector<std::pair<Eigen::Vector2d, double>> moved_blocks;  // (A position, clearance)
   for (const BlockMatch& m : result.matching.matches) {
     const FeatureBlock& ba = result.blocks_a[static_cast<std::size_t>(m.a)];
     const FeatureBlock& bb = result.blocks_b[static_cast<std::size_t>(m.b)];
     const std::vector<Eigen::Vector2d> pa = block_samples(ba, result.contours_a);
-    std::vector<Eigen::Vector2d> pb = resample_run(block_samples(bb, result.contours_b), static_cast<int>(pa.size()));
+    std::vector<Eigen::Vector2d> pb =
+        resample_run(block_samples(bb, result.contours_b), static_cast<int>(pa.size()));
     if (pa.size() < 2 || pb.size() != pa.size()) continue;
     const Similarity sim = fit_similarity(pa, pb, options.max_block_rotation);
-    for (const Eigen::Vector2d& p : pa) list.add(p, sim(p), options.block_weight, AnchorSource::block);
+    for (const Eigen::Vector2d& p : pa)
+      list.add(p, sim(p), options.block_weight, AnchorSource::block);
     if (ba.contour == 0) {
-      for (int k = 0; k < ba.count; ++k) covered[static_cast<std::size_t>(((ba.first + k) % count + count) % count)] = true;
+      for (int k = 0; k < ba.count; ++k)
+        covered[static_cast<std::size_t>(((ba.first + k) % count + count) % count)] = true;
     }
     if ((sim(ba.position) - ba.position).norm() > 2.0) {
-      moved_blocks.emplace_back(ba.position, options.flow_block_clearance * options.blocks.block_length_px);
+      moved_blocks.emplace_back(ba.position,
+                                options.flow_block_clearance * options.blocks.block_length_px);
     }
   }
-
-  // Dense registration (DIS), forward and backward.
-  cv::Mat flow_ab, flow_ba;
-  if (options.use_flow) {
-    cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
-    dis->calc(grey_a, grey_b, flow_ab);
-    dis->calc(grey_b, grey_a, flow_ba);
-  }
-  auto consistent_flow = [&](const Eigen::Vector2d& p) -> std::optional<Eigen::Vector2d> {
-    if (flow_ab.empty()) return std::nullopt;
-    const cv::Vec2f f = sample_field(flow_ab, static_cast<float>(p.x()), static_cast<float>(p.y()));
-    const Eigen::Vector2d q = p + Eigen::Vector2d(f[0], f[1]);
-    const cv::Vec2f g = sample_field(flow_ba, static_cast<float>(q.x()), static_cast<float>(q.y()));
-    if (std::hypot(f[0] + g[0], f[1] + g[1]) > options.flow_consistency_px) return std::nullopt;
-    return q;
-  };
 
   cv::Mat inner;  // the character eroded: pixels whose flow is the character's own
   cv::erode(poses.a.alpha >= 128, inner, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+
+  // Dense registration (DIS), forward and backward. Mirror poses: coarse to fine, DIS refining
+  // a smooth pre-alignment fitted to the silhouette partners. Those partners are only trusted
+  // at that coarse level: used directly as anchors they are off by several pixels wherever two
+  // silhouettes bend differently, and fold the field.
+  cv::Mat flow_ab, flow_ba;
+  if (options.use_flow) {
+    CoarseField coarse;
+    if (mirror && options.mirror_prealign) {
+      const double sigma = std::max(
+          2.0, options.prealign_sigma * std::max(poses.part.box.width, poses.part.box.height));
+      // Coarse to fine: demons by appearance, started from the identity and from the
+      // silhouette's best sliding (large moves, for which demons needs no overlap); the better.
+      const cv::Mat sliding =
+          silhouette_sliding(poses, grey_a, grey_b, sil_a, sil_b, partner, sigma);
+      double from_sliding = std::numeric_limits<double>::infinity(), from_identity = 0;
+      CoarseField a;
+      if (!sliding.empty())
+        a = demons_prealignment(poses, grey_a, grey_b, sigma, sliding, &from_sliding);
+      CoarseField b = demons_prealignment(poses, grey_a, grey_b, sigma, cv::Mat(), &from_identity);
+      coarse = from_sliding < from_identity ? std::move(a) : std::move(b);
+    }
+    dense_registration(grey_a, grey_b, CoarseField{}, &flow_ab, &flow_ba);
+    if (!coarse.forward.empty()) {
+      // The pre-aligned registration replaces DIS alone only where it is the better support
+      // for anchors: where more of the character's flow passes the forward–backward check.
+      cv::Mat pre_ab, pre_ba;
+      dense_registration(grey_a, grey_b, coarse, &pre_ab, &pre_ba);
+      const int plain = consistent_count(flow_ab, flow_ba, inner, options.flow_consistency_px);
+      const int pre = consistent_count(pre_ab, pre_ba, inner, options.flow_consistency_px);
+      if (pre > plain) {
+        flow_ab = pre_ab;
+        flow_ba = pre_ba;
+      }
+    }
+  }
+  auto consistent_flow = [&](const Eigen::Vector2d& p) -> std::optional<Eigen::Vector2d> {
+    if (flow_ab.empty()) return std::nullopt;
+    return consistent_target(flow_ab, flow_ba, p, options.flow_consistency_px);
+  };
+
   auto inner_flow_near = [&](const Eigen::Vector2d& a) -> std::optional<Eigen::Vector2d> {
     if (flow_ab.empty()) return std::nullopt;
     std::vector<double> dx, dy;
-    const int r = 8, cx = static_cast<int>(std::lround(a.x())), cy = static_cast<int>(std::lround(a.y()));
+    const int r = 8, cx = static_cast<int>(std::lround(a.x())),
+              cy = static_cast<int>(std::lround(a.y()));
     for (int y = std::max(0, cy - r); y <= std::min(size.height - 1, cy + r); y += 2) {
       for (int x = std::max(0, cx - r); x <= std::min(size.width - 1, cx + r); x += 2) {
         if (!inner.at<std::uint8_t>(y, x)) continue;
@@ -486,19 +946,24 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
   }
 
   // Identity ring around both silhouettes.
-  const int margin = std::max(3, static_cast<int>(std::lround(
-                                     options.ring_distance * std::max(poses.part.box.width, poses.part.box.height))));
+  const int margin = std::max(
+      3, static_cast<int>(std::lround(options.ring_distance *
+                                      std::max(poses.part.box.width, poses.part.box.height))));
   {
     cv::Mat both = cv::max(poses.a.alpha, poses.b.alpha) >= 128;
     cv::Mat padded;
-    cv::copyMakeBorder(both, padded, margin + 1, margin + 1, margin + 1, margin + 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::dilate(padded, padded, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * margin + 1, 2 * margin + 1}));
+    cv::copyMakeBorder(both, padded, margin + 1, margin + 1, margin + 1, margin + 1,
+                       cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::dilate(padded, padded,
+               cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * margin + 1, 2 * margin + 1}));
     Contour ring = trace_outer_contour(padded);
     if (ring.rows() >= 3) {
-      ring = resample_closed(ring, std::max(16, static_cast<int>(perimeter(ring) / options.ring_spacing)));
+      ring = resample_closed(
+          ring, std::max(16, static_cast<int>(perimeter(ring) / options.ring_spacing)));
       ring.array() -= margin + 1;
       for (Eigen::Index i = 0; i < ring.rows(); ++i) {
-        list.add(ring.row(i).transpose(), ring.row(i).transpose(), options.ring_weight, AnchorSource::ring);
+        list.add(ring.row(i).transpose(), ring.row(i).transpose(), options.ring_weight,
+                 AnchorSource::ring);
       }
     }
   }
@@ -511,7 +976,8 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
     for (int y = step / 2; y < size.height; y += step)
       for (int x = step / 2; x < size.width; x += step)
         if (outside.at<std::uint8_t>(y, x)) {
-          list.add(Eigen::Vector2d(x, y), Eigen::Vector2d(x, y), options.still_weight, AnchorSource::still);
+          list.add(Eigen::Vector2d(x, y), Eigen::Vector2d(x, y), options.still_weight,
+                   AnchorSource::still);
         }
   }
 

@@ -146,6 +146,8 @@ template <class V> void fields(V& v, CorrespondOptions& o) {
   v("flow_consistency_px", o.flow_consistency_px);
   v("flow_weight", o.flow_weight);
   v("flow_block_clearance", o.flow_block_clearance);
+  v("mirror_prealign", o.mirror_prealign);
+  v("prealign_sigma", o.prealign_sigma);
   v("ring_distance", o.ring_distance);
   v("ring_spacing", o.ring_spacing);
   v("ring_weight", o.ring_weight);

@@ -8,7 +8,10 @@
 //     described by Tchebichef moments and matched under their spatial structure; a matched
 //     block's samples are carried to its twin by an orientation-preserving similarity;
 //   * a dense registration of A with B (OpenCV's DIS optical flow), kept where the forward and
-//     backward flows agree, inside the character where contours are sparse;
+//     backward flows agree, inside the character where contours are sparse; in mirror mode,
+//     coarse to fine: DIS refines a smooth, fold-free pre-alignment (the silhouette's best
+//     sliding, then demons on the luminance), since the displacements between A and its mirror
+//     are often too large for DIS alone;
 //   * identity anchors outside the moving part (a ring around the character, and the
 //     character's own pixels outside the part), so that the rest stays still.
 // Finally anchors whose straight paths cross others are removed, most-crossing first: two
@@ -27,26 +30,33 @@
 namespace charanim {
 
 struct CorrespondOptions {
-  double spacing = 4.0;            // arc length between contour samples, pixels
-  int min_samples = 64;            // at least this many silhouette samples
-  int max_samples = 1200;          // at most this many
-  int smoothing_radius = 2;        // moving-average radius on traced contours
-  double min_region_perimeter = 40;  // region boundaries shorter than this are ignored, pixels
-  FeatureBlockOptions blocks;      // feature block selection and descriptors
-  BlockMatchOptions matching;      // block matching (mirror awareness is set from the key poses)
-  double max_block_rotation = 0.5;  // |rotation| of a block's carrying similarity, radians
-  double block_weight = 2.0;       // confidence of block anchors
-  bool use_flow = true;            // dense anchors from DIS optical flow
-  int flow_step = 8;               // grid step of flow anchors, pixels
-  double flow_consistency_px = 1.0;  // forward–backward disagreement allowed, pixels
-  double flow_weight = 0.5;        // confidence of flow anchors
+  double spacing = 4.0;               // arc length between contour samples, pixels
+  int min_samples = 64;               // at least this many silhouette samples
+  int max_samples = 1200;             // at most this many
+  int smoothing_radius = 2;           // moving-average radius on traced contours
+  double min_region_perimeter = 40;   // region boundaries shorter than this are ignored, pixels
+  FeatureBlockOptions blocks;         // feature block selection and descriptors
+  BlockMatchOptions matching;         // block matching (mirror awareness is set from the key poses)
+  double max_block_rotation = 0.5;    // |rotation| of a block's carrying similarity, radians
+  double block_weight = 2.0;          // confidence of block anchors
+  bool use_flow = true;               // dense anchors from DIS optical flow
+  int flow_step = 8;                  // grid step of flow anchors, pixels
+  double flow_consistency_px = 1.0;   // forward–backward disagreement allowed, pixels
+  double flow_weight = 0.5;           // confidence of flow anchors
   double flow_block_clearance = 1.5;  // no flow anchor within this × block length of a moved block
-  double ring_distance = 0.12;     // identity ring distance outside the character, × part size
-  double ring_spacing = 12.0;      // arc length between ring samples, pixels
-  double ring_weight = 0.5;        // confidence of ring anchors
-  double still_spacing = 16.0;     // grid step of identity anchors on the character outside the part
-  double still_weight = 0.5;       // their confidence
-  bool remove_crossings = true;    // drop anchors whose paths cross (most-crossing first)
+  // Mirror poses: DIS runs on A against B pre-aligned by a coarse, smooth, fold-free map (the
+  // silhouette's best sliding refined by demons on the luminance), and its residual is composed
+  // with it. The pre-alignment is dropped when it does not overlay B on A clearly better, and
+  // the composed flows replace DIS alone only when more of the character passes the
+  // forward–backward check.
+  bool mirror_prealign = true;
+  double prealign_sigma = 0.12;  // smoothing width of that map, × the part's larger side
+  double ring_distance = 0.12;   // identity ring distance outside the character, × part size
+  double ring_spacing = 12.0;    // arc length between ring samples, pixels
+  double ring_weight = 0.5;      // confidence of ring anchors
+  double still_spacing = 16.0;   // grid step of identity anchors on the character outside the part
+  double still_weight = 0.5;     // their confidence
+  bool remove_crossings = true;  // drop anchors whose paths cross (most-crossing first)
   std::optional<std::string> validate() const;
 };
 
@@ -55,14 +65,14 @@ const char* to_string(AnchorSource source);
 
 struct Correspondence {
   Anchors anchors;
-  std::vector<AnchorSource> source;   // per anchor
-  std::vector<Contour> contours_a;    // [0] = silhouette, then region boundaries in the part
+  std::vector<AnchorSource> source;  // per anchor
+  std::vector<Contour> contours_a;   // [0] = silhouette, then region boundaries in the part
   std::vector<Contour> contours_b;
   std::vector<FeatureBlock> blocks_a;
   std::vector<FeatureBlock> blocks_b;
   BlockMatching matching;
-  int removed_crossing = 0;           // anchors dropped because their paths crossed
-  int flow_candidates = 0;            // flow grid points tried
+  int removed_crossing = 0;  // anchors dropped because their paths crossed
+  int flow_candidates = 0;   // flow grid points tried
 };
 
 // Anchors A → B. `regions_a` / `regions_b` are the extraction's region label maps (CV_32SC1,

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include <gtest/gtest.h>
+#include <Eigen/QR>
 #include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
@@ -25,7 +26,8 @@ double distance_to_closed(const Contour& c, const Eigen::RowVector2d& p) {
   for (Eigen::Index i = 0; i < c.rows(); ++i) {
     const Eigen::RowVector2d a = c.row(i), b = c.row((i + 1) % c.rows());
     const Eigen::RowVector2d ab = b - a;
-    const double t = ab.squaredNorm() > 0 ? std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
+    const double t =
+        ab.squaredNorm() > 0 ? std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 0.0;
     best = std::min(best, (a + t * ab - p).norm());
   }
   return best;
@@ -54,7 +56,8 @@ TEST(MirrorPoses, WholePartIsAPlainMirror) {
   const Matte m = matte_of(c.mask);
   PartOptions whole;
   whole.mode = PartMode::whole;
-  const KeyPoses poses = make_mirror_poses(Image{c.bgr, cv::Mat()}, m, choose_moving_part(Image{c.bgr, cv::Mat()}, m, whole));
+  const KeyPoses poses = make_mirror_poses(Image{c.bgr, cv::Mat()}, m,
+                                           choose_moving_part(Image{c.bgr, cv::Mat()}, m, whole));
   // Mirrored about its axis of symmetry: inside the returned box, which covers the character.
   const cv::Rect box = poses.part.box;
   EXPECT_EQ(box & m.box, m.box);
@@ -120,6 +123,103 @@ TEST(Correspond, MirrorAnchorsDoNotCrossAndTheRingStaysStill) {
   EXPECT_GT(silhouette, 32);
 }
 
+// A figure symmetric about its own vertical axis, 60 px left of the picture's centre line, with
+// a pattern symmetric about that axis: its mirror about the centre line is the same figure moved
+// 120 px to the right, an orientation-preserving move far beyond the reach of DIS on its own.
+struct OffAxisFigure {
+  cv::Mat bgr, mask;
+  Eigen::Vector2d centre{119.5, 150};
+  Eigen::Vector2d move{120, 0};  // A → mirror(A)
+};
+
+OffAxisFigure make_off_axis_figure() {
+  OffAxisFigure f;
+  const cv::Size size(360, 300);
+  f.bgr = cv::Mat(size, CV_8UC3, cv::Scalar(200, 200, 200));
+  f.mask = cv::Mat::zeros(size, CV_8UC1);
+  for (int y = 0; y < size.height; ++y) {
+    for (int x = 0; x < size.width; ++x) {
+      const double dx = x - f.centre.x(), dy = y - f.centre.y();
+      // A pear: wider below than above, so that the silhouette has features along its height.
+      const double half_width = 30 + 25 * (1 + dy / 95.0);
+      if (std::abs(dy) > 95 || std::abs(dx) > half_width) continue;
+      f.mask.at<std::uint8_t>(y, x) = 255;
+      const double luma =
+          60 + 50 * (1 + std::sin(2 * M_PI * dy / 41)) + 30 * (1 + std::cos(2 * M_PI * dx / 23));
+      const auto g = static_cast<std::uint8_t>(std::clamp(luma, 0.0, 255.0));
+      f.bgr.at<cv::Vec3b>(y, x) =
+          cv::Vec3b(g, static_cast<std::uint8_t>(g / 2 + 40), static_cast<std::uint8_t>(255 - g));
+    }
+  }
+  return f;
+}
+
+TEST(Correspond, MirrorPrealignmentRegistersLargeOrientationPreservingMoves) {
+  const OffAxisFigure f = make_off_axis_figure();
+  // The whole picture mirrored about its centre line.
+  KeyPoses poses;
+  poses.kind = KeyPoseKind::mirror;
+  poses.a = {f.bgr.clone(), f.mask.clone()};
+  cv::flip(f.bgr, poses.b.bgr, 1);
+  cv::flip(f.mask, poses.b.alpha, 1);
+  poses.part.kind = "whole";
+  poses.part.mask = cv::Mat(f.mask.size(), CV_8UC1, cv::Scalar(255));
+  poses.part.box = cv::Rect(0, 0, f.mask.cols, f.mask.rows);
+  auto truth = [&](const Eigen::Vector2d& p) { return Eigen::Vector2d(p + f.move); };
+  // Sanity of the truth: B's pixel at truth(p) is A's pixel at p.
+  for (const Eigen::Vector2d p : {Eigen::Vector2d(110, 170), Eigen::Vector2d(135, 120)}) {
+    const Eigen::Vector2d q = truth(p);
+    EXPECT_LT(cv::norm(f.bgr.at<cv::Vec3b>(static_cast<int>(p.y()), static_cast<int>(p.x())),
+                       poses.b.bgr.at<cv::Vec3b>(static_cast<int>(std::lround(q.y())),
+                                                 static_cast<int>(std::lround(q.x())))),
+              1.0);
+  }
+
+  auto flow_anchor_errors = [&](const Correspondence& corr) {
+    std::vector<double> errors;
+    for (Eigen::Index i = 0; i < corr.anchors.size(); ++i) {
+      if (corr.source[static_cast<std::size_t>(i)] != AnchorSource::flow) continue;
+      errors.push_back(
+          (corr.anchors.to.row(i).transpose() - truth(corr.anchors.from.row(i).transpose()))
+              .norm());
+    }
+    return errors;
+  };
+  CorrespondOptions plain;
+  plain.mirror_prealign = false;
+  const std::vector<double> without =
+      flow_anchor_errors(correspond(poses, cv::Mat(), cv::Mat(), plain));
+  const Correspondence corr = correspond(poses, cv::Mat(), cv::Mat());
+  std::vector<double> with = flow_anchor_errors(corr);
+  // DIS alone keeps next to nothing of the ellipse; coarse to fine, most of it, and right.
+  ASSERT_GT(corr.flow_candidates, 100);
+  EXPECT_LT(static_cast<double>(without.size()), 0.1 * corr.flow_candidates);
+  EXPECT_GT(static_cast<double>(with.size()), 0.4 * corr.flow_candidates);
+  ASSERT_FALSE(with.empty());
+  std::nth_element(with.begin(), with.begin() + with.size() / 2, with.end());
+  EXPECT_LT(with[with.size() / 2], 2.0)
+      << "median distance of the flow anchors' targets to the truth";
+  // Orientation kept: no crossing paths, and the least-squares affine map of the anchors on the
+  // character has a positive determinant (a mirror collapse would make it negative or ~0).
+  EXPECT_EQ(count_crossing_paths(corr.anchors), 0);
+  std::vector<Eigen::Vector2d> from, to;
+  for (Eigen::Index i = 0; i < corr.anchors.size(); ++i) {
+    const AnchorSource s = corr.source[static_cast<std::size_t>(i)];
+    if (s != AnchorSource::flow && s != AnchorSource::silhouette) continue;
+    from.push_back(corr.anchors.from.row(i).transpose());
+    to.push_back(corr.anchors.to.row(i).transpose());
+  }
+  ASSERT_GT(from.size(), 50u);
+  Eigen::MatrixXd design(static_cast<Eigen::Index>(from.size()), 3),
+      target(static_cast<Eigen::Index>(from.size()), 2);
+  for (std::size_t i = 0; i < from.size(); ++i) {
+    design.row(static_cast<Eigen::Index>(i)) << from[i].x(), from[i].y(), 1;
+    target.row(static_cast<Eigen::Index>(i)) = to[i].transpose();
+  }
+  const Eigen::MatrixXd affine = design.colPivHouseholderQr().solve(target);  // 3 × 2
+  EXPECT_GT(affine(0, 0) * affine(1, 1) - affine(0, 1) * affine(1, 0), 0.5);
+}
+
 TEST(Correspond, TwoPicturesOfATranslatedCharacterGiveTheTranslation) {
   test::SyntheticCharacter c = test::make_synthetic_character({260, 220});
   // Texture on the character, so that the dense registration has something to hold on to.
@@ -134,13 +234,15 @@ TEST(Correspond, TwoPicturesOfATranslatedCharacterGiveTheTranslation) {
   // Same background in both pictures: paste B's character over A's background.
   cv::Mat b = c.bgr.clone();
   bgr_b.copyTo(b, mask_b);
-  const KeyPoses poses = make_two_picture_poses(Image{c.bgr, cv::Mat()}, matte_of(c.mask), Image{b, cv::Mat()}, matte_of(mask_b));
+  const KeyPoses poses = make_two_picture_poses(Image{c.bgr, cv::Mat()}, matte_of(c.mask),
+                                                Image{b, cv::Mat()}, matte_of(mask_b));
   const Correspondence corr = correspond(poses, cv::Mat(), cv::Mat());
   std::vector<double> errors;
   for (Eigen::Index i = 0; i < corr.anchors.size(); ++i) {
     const AnchorSource s = corr.source[static_cast<std::size_t>(i)];
     if (s != AnchorSource::silhouette && s != AnchorSource::flow) continue;
-    errors.push_back((corr.anchors.to.row(i) - corr.anchors.from.row(i) - Eigen::RowVector2d(6, 4)).norm());
+    errors.push_back(
+        (corr.anchors.to.row(i) - corr.anchors.from.row(i) - Eigen::RowVector2d(6, 4)).norm());
   }
   ASSERT_GT(errors.size(), 50u);
   std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
@@ -150,7 +252,9 @@ TEST(Correspond, TwoPicturesOfATranslatedCharacterGiveTheTranslation) {
 TEST(Correspond, SecondPoseOfAnotherSizeIsAnInputError) {
   const test::SyntheticCharacter a = test::make_synthetic_character({100, 80});
   const test::SyntheticCharacter b = test::make_synthetic_character({90, 80});
-  EXPECT_THROW(make_two_picture_poses(Image{a.bgr, {}}, matte_of(a.mask), Image{b.bgr, {}}, matte_of(b.mask)), Error);
+  EXPECT_THROW(make_two_picture_poses(Image{a.bgr, {}}, matte_of(a.mask), Image{b.bgr, {}},
+                                      matte_of(b.mask)),
+               Error);
 }
 
 }  // namespace
