@@ -37,8 +37,12 @@ struct LoessOptions {
   double ridge = 0.05;        // Σ_xx counts as near singular below this eigenvalue, × k²
   double prior_weight = 0.5;  // pseudo-samples of the shape field at each vertex
   double margin = 0.1;        // the grid covers the region grown by this fraction per side
-  bool anchor_targets = false;  // pipeline: regress the anchors' own targets b_i rather than
-                                // the shape field's F(a_i) (a local fit to the correspondences)
+  // Pipeline: regress the anchors' own targets b_i rather than the shape field's F(a_i) (the
+  // paper's §5.5 regresses the ERBF-moved samples). The local fit to the correspondences keeps
+  // the detail the 18-kernel shape field smooths away, so it is the default — better than the
+  // literal reading, measured: two-picture mean EPE on ../shared/data/twopose 2.557 → 2.453 px,
+  // mirror-mode median ghosting ratio 0.942 → 0.940 (worse on no picture by more than 0.004).
+  bool anchor_targets = true;
   std::optional<std::string> validate() const;
 };
 
