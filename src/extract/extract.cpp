@@ -296,7 +296,8 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     gc.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
     gc.sure_fg = nearest(regions.character, wsize);
     gc.sure_bg = nearest(regions.background, wsize);
-    gc.likely_fg = nearest(regions.character, wsize);  // GrabCut's first pass starts from them
+    // The first pass's seeds, used only with GrabCutRefineOptions::init_with_regions.
+    gc.likely_fg = nearest(regions.character, wsize);
     if (options.choose_box) {
       const double cs = std::min(1.0, static_cast<double>(options.choice_size) / long_side);
       const cv::Mat quick = resized(image.bgr, cs);
