@@ -14,7 +14,10 @@ namespace charanim {
 std::optional<std::string> GrabCutRefineOptions::validate() const {
   return first_problem({check_range("grabcut.rect_iterations", rect_iterations, 1, 50),
                         check_range("grabcut.mask_iterations", mask_iterations, 1, 50),
-                        check_range("grabcut.interior_erosion", interior_erosion, 0.0, 0.2)});
+                        check_range("grabcut.interior_erosion", interior_erosion, 0.0, 0.2),
+                        check_range("grabcut.piece_fraction", piece_fraction, 0.0, 1.0),
+                        check_range("grabcut.piece_gap", piece_gap, 0.0, 0.2),
+                        check_range("grabcut.hole_fraction", hole_fraction, 0.0, 0.5)});
 }
 
 namespace {
@@ -37,6 +40,64 @@ void run_grabcut(const cv::Mat& bgr, cv::Mat& mask, const cv::Rect& box, int ite
 }
 
 }  // namespace
+
+cv::Mat character_pieces(const cv::Mat& hard, double piece_fraction, double piece_gap) {
+  // One character, one silhouette: the largest connected piece, joined by every piece at least
+  // `piece_fraction` of its area that lies within `piece_gap` (share of the long side) of what is
+  // kept. A character whose colours GrabCut splits — a collar like the background, a head parted
+  // from the body by a scarf — comes back whole; specks and far-off objects stay out.
+  cv::Mat cc, stats, centroids;
+  const int m = cv::connectedComponentsWithStats(hard, cc, stats, centroids, 8, CV_32S);
+  int best = 0, best_area = 0;
+  for (int i = 1; i < m; ++i) {
+    if (stats.at<int>(i, cv::CC_STAT_AREA) > best_area) {
+      best_area = stats.at<int>(i, cv::CC_STAT_AREA);
+      best = i;
+    }
+  }
+  if (best == 0) throw Error(ErrorCode::nothing_to_animate, "no character found: GrabCut kept nothing");
+  cv::Mat kept = cc == best;
+  if (piece_fraction <= 0 || piece_fraction >= 1) return kept;
+  const int gap = std::max(1, static_cast<int>(std::lround(piece_gap * std::max(hard.cols, hard.rows))));
+  const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * gap + 1, 2 * gap + 1});
+  std::vector<bool> taken(static_cast<std::size_t>(m), false);
+  taken[static_cast<std::size_t>(best)] = true;
+  // Grow until no piece joins: a piece may reach the character through another one.
+  for (bool grew = true; grew;) {
+    grew = false;
+    cv::Mat near;
+    cv::dilate(kept, near, disc);
+    for (int i = 1; i < m; ++i) {
+      if (taken[static_cast<std::size_t>(i)] ||
+          stats.at<int>(i, cv::CC_STAT_AREA) < piece_fraction * best_area)
+        continue;
+      const cv::Mat piece = cc == i;
+      if (cv::countNonZero(piece & near) == 0) continue;
+      kept |= piece;
+      taken[static_cast<std::size_t>(i)] = true;
+      grew = true;
+    }
+  }
+  return kept;
+}
+
+cv::Mat without_small_holes(const cv::Mat& hard, double hole_fraction) {
+  // A hole is a piece of background that does not reach the frame. An eye white like the sky,
+  // a button like the wall, is part of the character; a gap between an arm and the body that is
+  // a sizeable share of the character stays open.
+  if (hole_fraction <= 0) return hard;
+  cv::Mat cc, stats, centroids;
+  const int m = cv::connectedComponentsWithStats(~hard, cc, stats, centroids, 4, CV_32S);
+  const double limit = hole_fraction * cv::countNonZero(hard);
+  cv::Mat out = hard.clone();
+  for (int i = 1; i < m; ++i) {
+    const int x = stats.at<int>(i, cv::CC_STAT_LEFT), y = stats.at<int>(i, cv::CC_STAT_TOP);
+    const int w = stats.at<int>(i, cv::CC_STAT_WIDTH), h = stats.at<int>(i, cv::CC_STAT_HEIGHT);
+    const bool touches_frame = x == 0 || y == 0 || x + w == hard.cols || y + h == hard.rows;
+    if (!touches_frame && stats.at<int>(i, cv::CC_STAT_AREA) <= limit) out.setTo(255, cc == i);
+  }
+  return out;
+}
 
 cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
   ensure_valid(o);
@@ -85,19 +146,9 @@ cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
     if (has_fg && has_bg) run_grabcut(in.bgr, mask, box, o.mask_iterations, cv::GC_INIT_WITH_MASK);
   }
 
-  cv::Mat hard = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);
-  // One character, one silhouette: keep the largest connected piece.
-  cv::Mat cc, stats, centroids;
-  const int m = cv::connectedComponentsWithStats(hard, cc, stats, centroids, 8, CV_32S);
-  int best = 0, best_area = 0;
-  for (int i = 1; i < m; ++i) {
-    if (stats.at<int>(i, cv::CC_STAT_AREA) > best_area) {
-      best_area = stats.at<int>(i, cv::CC_STAT_AREA);
-      best = i;
-    }
-  }
-  if (best == 0) throw Error(ErrorCode::nothing_to_animate, "no character found: GrabCut kept nothing");
-  return cc == best;
+  const cv::Mat hard = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);
+  return without_small_holes(character_pieces(hard, o.piece_fraction, o.piece_gap),
+                             o.hole_fraction);
 }
 
 }  // namespace charanim

@@ -72,6 +72,9 @@ template <class V> void fields(V& v, GrabCutRefineOptions& o) {
   v("interior_erosion", o.interior_erosion);
   v("constrain", o.constrain);
   v("init_with_regions", o.init_with_regions);
+  v("piece_fraction", o.piece_fraction);
+  v("piece_gap", o.piece_gap);
+  v("hole_fraction", o.hole_fraction);
 }
 
 template <class V> void fields(V& v, SoftAlphaOptions& o) {

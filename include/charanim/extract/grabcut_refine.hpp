@@ -26,6 +26,9 @@ struct GrabCutRefineOptions {
   double interior_erosion = 0.015;// erosion of region interiors, share of the long side (≥ 1 px)
   bool constrain = true;          // run the constrained second pass
   bool init_with_regions = false; // first pass from `likely_fg` inside the box (else the bare box); measured: composites 0.456 → 0.481 mean IoU, off until measured on masks
+  double piece_fraction = 0.1;    // a piece of the result joins the largest if ≥ this × its area (1 = largest only)
+  double piece_gap = 0.04;        // … and within this share of the long side of the kept pieces
+  double hole_fraction = 0.02;    // holes in the result up to this × its area are filled (0 = none)
   std::optional<std::string> validate() const;
 };
 
@@ -37,8 +40,19 @@ struct GrabCutInput {
   cv::Mat likely_fg;      // CV_8U 255 = probably the character (first pass GC_PR_FGD), may be empty
 };
 
-// Returns the hard matte (CV_8U 0/255) at working size: the largest connected piece of GrabCut's
-// foreground. Throws Error(nothing_to_animate) when GrabCut keeps nothing.
+// Returns the hard matte (CV_8U 0/255) at working size: GrabCut's foreground, in its largest
+// connected piece and the pieces near it (character_pieces), small holes filled
+// (without_small_holes). Throws Error(nothing_to_animate)
+// when GrabCut keeps nothing.
 cv::Mat grabcut_refine(const GrabCutInput& input, const GrabCutRefineOptions& options);
+
+// The character's pieces of a hard mask: its largest 8-connected piece, joined by every piece of
+// at least `piece_fraction` × that area within `piece_gap` × the long side of a kept piece.
+// Throws Error(nothing_to_animate) when the mask is empty.
+cv::Mat character_pieces(const cv::Mat& hard, double piece_fraction, double piece_gap);
+
+// `hard` with every hole (a 4-connected piece of background that does not reach the frame) of
+// at most `hole_fraction` × the mask's area filled.
+cv::Mat without_small_holes(const cv::Mat& hard, double hole_fraction);
 
 }  // namespace charanim
