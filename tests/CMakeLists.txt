@@ -9,7 +9,23 @@ if(CHARANIM_CONVERT)
     COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/example
     COMMAND ${CHARANIM_CONVERT} wizard: -strip PNG24:${CHARANIM_EXAMPLE}
     COMMENT "Deriving the example picture from ImageMagick's wizard:")
-  add_custom_target(charanim_example ALL DEPENDS ${CHARANIM_EXAMPLE})
+  # A drawn cartoon from the Magick Vector Graphics in examples/: the character on a transparent
+  # layer (its alpha is the true matte) laid over its background.
+  set(CHARANIM_CARTOON ${PROJECT_BINARY_DIR}/example/cartoon.png)
+  set(CHARANIM_CARTOON_LAYER ${PROJECT_BINARY_DIR}/example/cartoon_character.png)
+  set(CHARANIM_CARTOON_BG ${PROJECT_BINARY_DIR}/example/cartoon_background.png)
+  add_custom_command(OUTPUT ${CHARANIM_CARTOON} ${CHARANIM_CARTOON_LAYER}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/example
+    COMMAND ${CHARANIM_CONVERT} -background none -size 480x480
+            MVG:${PROJECT_SOURCE_DIR}/examples/cartoon_character.mvg PNG32:${CHARANIM_CARTOON_LAYER}
+    COMMAND ${CHARANIM_CONVERT} -size 480x480
+            MVG:${PROJECT_SOURCE_DIR}/examples/cartoon_background.mvg PNG24:${CHARANIM_CARTOON_BG}
+    COMMAND ${CHARANIM_CONVERT} ${CHARANIM_CARTOON_BG} ${CHARANIM_CARTOON_LAYER} -composite
+            -strip PNG24:${CHARANIM_CARTOON}
+    DEPENDS ${PROJECT_SOURCE_DIR}/examples/cartoon_character.mvg
+            ${PROJECT_SOURCE_DIR}/examples/cartoon_background.mvg
+    COMMENT "Drawing the cartoon test picture from examples/*.mvg")
+  add_custom_target(charanim_example ALL DEPENDS ${CHARANIM_EXAMPLE} ${CHARANIM_CARTOON})
 endif()
 
 add_executable(charanim_tests)
@@ -25,6 +41,8 @@ target_link_libraries(charanim_tests PRIVATE charanim::charanim GTest::gtest GTe
 target_compile_definitions(charanim_tests PRIVATE
   CHARANIM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   CHARANIM_EXAMPLE_PICTURE="${CHARANIM_EXAMPLE}"
+  CHARANIM_CARTOON_PICTURE="${PROJECT_BINARY_DIR}/example/cartoon.png"
+  CHARANIM_CARTOON_LAYER="${PROJECT_BINARY_DIR}/example/cartoon_character.png"
   CHARANIM_CLI_PATH="$<TARGET_FILE:charanim_cli>")
 add_dependencies(charanim_tests charanim_cli)
 charanim_sanitizer_defaults(charanim_tests TEST_CODE)

@@ -134,6 +134,23 @@ TEST(Extract, Deterministic) {
   EXPECT_EQ(cv::norm(a.regions, b.regions, cv::NORM_INF), 0);
 }
 
+// The drawn cartoon (examples/*.mvg, drawn at build time): flat colours and dark outlines on a
+// sky, hills and grass, eye whites as light as the sky. Its character layer's alpha is the truth.
+TEST(Extract, DrawnCartoonIsFoundWhole) {
+  const cv::Mat picture = cv::imread(CHARANIM_CARTOON_PICTURE, cv::IMREAD_COLOR);
+  const cv::Mat layer = cv::imread(CHARANIM_CARTOON_LAYER, cv::IMREAD_UNCHANGED);
+  if (picture.empty() || layer.empty() || layer.channels() != 4) {
+    GTEST_SKIP() << "the drawn cartoon was not built (ImageMagick's convert missing)";
+  }
+  cv::Mat truth;
+  cv::extractChannel(layer, truth, 3);
+  const Matte m = extract_character(Image{picture, cv::Mat()});
+  EXPECT_GE(iou(m.alpha, truth), 0.97);
+  // The eyes (whites like the sky) are inside the matte.
+  EXPECT_GE(m.alpha.at<std::uint8_t>(184, 240), 128);
+  EXPECT_GE(m.alpha.at<std::uint8_t>(182, 284), 128);
+}
+
 TEST(Extract, OverlayHasThePicturesSize) {
   const test::SyntheticCharacter c = test::make_synthetic_character();
   const Image image{c.bgr, cv::Mat()};
