@@ -43,9 +43,9 @@ struct GrabCutInput {
 };
 
 // Returns the hard matte (CV_8U 0/255) at working size: GrabCut's foreground, in its largest
-// connected piece and the pieces near it (character_pieces), small holes filled
-// (without_small_holes). Throws Error(nothing_to_animate)
-// when GrabCut keeps nothing.
+// connected piece and the pieces near it (character_pieces), with small holes filled when
+// `hole_fraction` > 0 (without_small_holes). Throws Error(nothing_to_animate) when GrabCut keeps
+// nothing.
 cv::Mat grabcut_refine(const GrabCutInput& input, const GrabCutRefineOptions& options);
 
 // The character's pieces of a hard mask: its largest 8-connected piece, joined by every piece of
