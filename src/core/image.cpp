@@ -1,5 +1,8 @@
 #include "charanim/core/image.hpp"
 
+#include <array>
+#include <cmath>
+
 #include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
@@ -25,6 +28,42 @@ cv::Mat luminance(const cv::Mat& colour) {
   cv::Mat out;
   grey.convertTo(out, CV_32F);
   return out;
+}
+
+cv::Mat to_lab(const cv::Mat& bgr) {
+  CHARANIM_ASSERT(bgr.type() == CV_8UC3);
+  // sRGB transfer curve, inverted, for each 8-bit value.
+  static const std::array<float, 256> linear = [] {
+    std::array<float, 256> t{};
+    for (int v = 0; v < 256; ++v) {
+      const double c = v / 255.0;
+      t[static_cast<std::size_t>(v)] =
+          static_cast<float>(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
+    }
+    return t;
+  }();
+  // Linear sRGB → XYZ (D65), each row divided by the white point's Xn, Yn = 1, Zn.
+  constexpr float kXn = 0.950456f, kZn = 1.088754f;
+  constexpr float m[3][3] = {{0.412453f / kXn, 0.357580f / kXn, 0.180423f / kXn},
+                             {0.212671f, 0.715160f, 0.072169f},
+                             {0.019334f / kZn, 0.119193f / kZn, 0.950227f / kZn}};
+  constexpr float kEpsilon = 0.008856f;
+  auto f = [](float t) { return t > kEpsilon ? std::cbrt(t) : 7.787f * t + 16.0f / 116.0f; };
+  cv::Mat lab(bgr.size(), CV_32FC3);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const cv::Vec3b* in = bgr.ptr<cv::Vec3b>(y);
+    cv::Vec3f* out = lab.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < bgr.cols; ++x) {
+      const float b = linear[in[x][0]], g = linear[in[x][1]], r = linear[in[x][2]];
+      const float X = m[0][0] * r + m[0][1] * g + m[0][2] * b;
+      const float Y = m[1][0] * r + m[1][1] * g + m[1][2] * b;
+      const float Z = m[2][0] * r + m[2][1] * g + m[2][2] * b;
+      const float fx = f(X), fy = f(Y), fz = f(Z);
+      out[x] = cv::Vec3f(Y > kEpsilon ? 116.0f * fy - 16.0f : 903.3f * Y, 500.0f * (fx - fy),
+                         200.0f * (fy - fz));
+    }
+  }
+  return lab;
 }
 
 bool is_constant(const cv::Mat& alpha, int value) {

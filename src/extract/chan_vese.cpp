@@ -54,64 +54,69 @@ Problem make_problem(const cv::Mat& data, const cv::Mat& domain) {
   return p;
 }
 
-// c1, c2: H_ε-weighted mean colours inside / outside over the domain (CV Eq. 6).
-void region_means(const Problem& p, const cv::Mat& phi, float eps, cv::Vec3f& c1, cv::Vec3f& c2) {
-  double s1[3] = {0, 0, 0}, s2[3] = {0, 0, 0}, w1 = 0, w2 = 0;
-  for (int y = 0; y < p.rows; ++y) {
-    const float* f = phi.ptr<float>(y);
-    const cv::Vec3f* u = p.data->ptr<cv::Vec3f>(y);
-    const std::uint8_t* d = p.domain.ptr<std::uint8_t>(y);
-    for (int x = 0; x < p.cols; ++x) {
-      if (!d[x]) continue;
-      const double h = heaviside(f[x], eps);
-      for (int k = 0; k < 3; ++k) {
-        s1[k] += h * u[x][k];
-        s2[k] += (1 - h) * u[x][k];
-      }
-      w1 += h;
-      w2 += 1 - h;
-    }
-  }
-  for (int k = 0; k < 3; ++k) {
-    c1[k] = static_cast<float>(w1 > 1e-9 ? s1[k] / w1 : 0);
-    c2[k] = static_cast<float>(w2 > 1e-9 ? s2[k] / w2 : 0);
-  }
-}
-
 inline float sq_dist(const cv::Vec3f& a, const cv::Vec3f& b) {
   const float d0 = a[0] - b[0], d1 = a[1] - b[1], d2 = a[2] - b[2];
   return d0 * d0 + d1 * d1 + d2 * d2;
 }
 
-// Central-difference gradient of φ with replicated border.
-inline void gradient(const cv::Mat& phi, int y, int x, float& gx, float& gy) {
-  const int xm = std::max(x - 1, 0), xp = std::min(x + 1, phi.cols - 1);
-  const int ym = std::max(y - 1, 0), yp = std::min(y + 1, phi.rows - 1);
-  gx = 0.5f * (phi.at<float>(y, xp) - phi.at<float>(y, xm));
-  gy = 0.5f * (phi.at<float>(yp, x) - phi.at<float>(ym, x));
-}
+// One pass over φ gives the H_ε-weighted mean colours inside / outside (c1, c2, CV Eq. 6) and
+// the energy F(c1, c2, φ) of CV Eq. 3 at those means. Every term is summed over the domain
+// only: a split of one phase is a problem on that phase's pixels, and φ outside it takes no
+// part. The data terms use Σ h |u − c|² = Σ h |u|² − 2 c·Σ h u + |c|² Σ h.
+struct Measure {
+  cv::Vec3f c1, c2;
+  double energy = 0;
+};
 
-double energy(const Problem& p, const cv::Mat& phi, const ChanVeseOptions& o, const cv::Vec3f& c1,
-              const cv::Vec3f& c2) {
+Measure measure(const Problem& p, const cv::Mat& phi, const ChanVeseOptions& o) {
   const float eps = static_cast<float>(o.epsilon);
-  double length = 0, area = 0, in = 0, out = 0;
+  double s1[3] = {0, 0, 0}, s2[3] = {0, 0, 0}, w1 = 0, w2 = 0, q1 = 0, q2 = 0, length = 0;
   for (int y = 0; y < p.rows; ++y) {
     const float* f = phi.ptr<float>(y);
+    const float* fm = phi.ptr<float>(std::max(y - 1, 0));
+    const float* fp = phi.ptr<float>(std::min(y + 1, p.rows - 1));
     const cv::Vec3f* u = p.data->ptr<cv::Vec3f>(y);
     const std::uint8_t* d = p.domain.ptr<std::uint8_t>(y);
+    float row_length = 0, row_w1 = 0, row_q1 = 0, row_q2 = 0, row_n = 0;
+    float r1[3] = {0, 0, 0}, r2[3] = {0, 0, 0};
     for (int x = 0; x < p.cols; ++x) {
-      float gx, gy;
-      gradient(phi, y, x, gx, gy);
-      length += dirac(f[x], eps) * std::sqrt(gx * gx + gy * gy + kEta);
+      if (!d[x]) continue;
+      // Central differences, border replicated.
+      const float gx = 0.5f * (f[std::min(x + 1, p.cols - 1)] - f[std::max(x - 1, 0)]);
+      const float gy = 0.5f * (fp[x] - fm[x]);
+      row_length += dirac(f[x], eps) * std::sqrt(gx * gx + gy * gy + kEta);
       const float h = heaviside(f[x], eps);
-      area += h;
-      if (d[x]) {
-        in += h * sq_dist(u[x], c1);
-        out += (1 - h) * sq_dist(u[x], c2);
+      const float uu = u[x][0] * u[x][0] + u[x][1] * u[x][1] + u[x][2] * u[x][2];
+      for (int k = 0; k < 3; ++k) {
+        r1[k] += h * u[x][k];
+        r2[k] += (1 - h) * u[x][k];
       }
+      row_w1 += h;
+      row_n += 1;
+      row_q1 += h * uu;
+      row_q2 += (1 - h) * uu;
+    }
+    length += row_length;
+    w1 += row_w1;
+    w2 += row_n - row_w1;
+    q1 += row_q1;
+    q2 += row_q2;
+    for (int k = 0; k < 3; ++k) {
+      s1[k] += r1[k];
+      s2[k] += r2[k];
     }
   }
-  return o.mu * length + o.nu * area + o.lambda1 * in + o.lambda2 * out;
+  Measure m;
+  double in = q1, out = q2;
+  for (int k = 0; k < 3; ++k) {
+    const double a = w1 > 1e-9 ? s1[k] / w1 : 0, b = w2 > 1e-9 ? s2[k] / w2 : 0;
+    m.c1[k] = static_cast<float>(a);
+    m.c2[k] = static_cast<float>(b);
+    in += -2 * a * s1[k] + a * a * w1;
+    out += -2 * b * s2[k] + b * b * w2;
+  }
+  m.energy = o.mu * length + o.nu * w1 + o.lambda1 * std::max(0.0, in) + o.lambda2 * std::max(0.0, out);
+  return m;
 }
 
 // The force of CV Eq. 9' (without dt) at every pixel.
@@ -139,8 +144,11 @@ void flow(const Problem& p, const cv::Mat& phi, const ChanVeseOptions& o, const 
       const float fxy = 0.25f * (fp[xp] - fp[xm] - fm[xp] + fm[xm]);
       const float g2 = fx * fx + fy * fy + kEta;
       const float kappa = (fxx * fy * fy - 2 * fx * fy * fxy + fyy * fx * fx) / (g2 * std::sqrt(g2));
-      float data_force = 0;
-      if (d[x]) data_force = -l1 * sq_dist(u[x], c1) + l2 * sq_dist(u[x], c2);
+      if (!d[x]) {
+        out[x] = 0;  // φ outside the domain stays as it is
+        continue;
+      }
+      const float data_force = -l1 * sq_dist(u[x], c1) + l2 * sq_dist(u[x], c2);
       out[x] = dirac(f[x], eps) * (mu * std::clamp(kappa, -2.0f, 2.0f) - nu + data_force);
     }
   }
@@ -159,10 +167,7 @@ cv::Mat checkerboard(cv::Size size, double period) {
 
 double chan_vese_energy(const cv::Mat& data, const cv::Mat& domain, const cv::Mat& phi,
                         const ChanVeseOptions& options) {
-  const Problem p = make_problem(data, domain);
-  cv::Vec3f c1, c2;
-  region_means(p, phi, static_cast<float>(options.epsilon), c1, c2);
-  return energy(p, phi, options, c1, c2);
+  return measure(make_problem(data, domain), phi, options).energy;
 }
 
 cv::Mat chan_vese_two_phase(const cv::Mat& data, const cv::Mat& domain, const cv::Mat& initial_phi,
@@ -171,15 +176,14 @@ cv::Mat chan_vese_two_phase(const cv::Mat& data, const cv::Mat& domain, const cv
   const Problem p = make_problem(data, domain);
   cv::Mat phi = initial_phi.empty() ? checkerboard(data.size(), options.init_period) : initial_phi.clone();
   CHARANIM_ASSERT(phi.type() == CV_32F && phi.size() == data.size());
-  const float eps = static_cast<float>(options.epsilon);
   ChanVeseSummary s;
-  cv::Vec3f c1, c2;
-  region_means(p, phi, eps, c1, c2);
-  double e = energy(p, phi, options, c1, c2);
+  const Measure m0 = measure(p, phi, options);
+  cv::Vec3f c1 = m0.c1, c2 = m0.c2;
+  double e = m0.energy;
   s.energies.push_back(e);
   double dt = options.dt;
   cv::Mat force, trial;
-  const double n = static_cast<double>(data.total());
+  const double n = std::max(1, cv::countNonZero(p.domain));
   s.message = "max_iterations reached";
   for (int it = 0; it < options.max_iterations; ++it) {
     flow(p, phi, options, c1, c2, force);
@@ -197,8 +201,10 @@ cv::Mat chan_vese_two_phase(const cv::Mat& data, const cv::Mat& domain, const cv
     double e_trial = e;
     for (int halving = 0; halving < 8 && !accepted; ++halving) {
       cv::scaleAdd(force, dt / fmax, phi, trial);
-      region_means(p, trial, eps, t1, t2);
-      e_trial = energy(p, trial, options, t1, t2);
+      const Measure m = measure(p, trial, options);
+      t1 = m.c1;
+      t2 = m.c2;
+      e_trial = m.energy;
       if (e_trial <= e) accepted = true;
       else dt *= 0.5;
     }
@@ -207,7 +213,7 @@ cv::Mat chan_vese_two_phase(const cv::Mat& data, const cv::Mat& domain, const cv
       s.message = "no step lowers the energy";
       break;
     }
-    const double changed = cv::countNonZero((phi > 0) != (trial > 0)) / n;
+    const double changed = cv::countNonZero(((phi > 0) != (trial > 0)) & p.domain) / n;
     std::swap(phi, trial);
     c1 = t1;
     c2 = t2;

@@ -7,6 +7,7 @@
 #include <opencv2/saliency.hpp>
 
 #include "charanim/core/error.hpp"
+#include "charanim/core/image.hpp"
 #include "charanim/core/options.hpp"
 
 namespace charanim {
@@ -35,14 +36,6 @@ std::optional<std::string> CharacterRegionOptions::validate() const {
 namespace {
 
 constexpr double kMinClusterShare = 0.05;  // border colour clusters smaller than this are dropped
-
-// Lab in its own units (L 0–100, a and b about −128…127) as CV_32FC3.
-cv::Mat to_lab(const cv::Mat& bgr) {
-  cv::Mat f, lab;
-  bgr.convertTo(f, CV_32F, 1.0 / 255.0);
-  cv::cvtColor(f, lab, cv::COLOR_BGR2Lab);
-  return lab;
-}
 
 // 1 − exp(−d²/2σ²), d = Lab distance to the nearest cluster of the background colours, sampled
 // from `model` (CV_8U). Clusters holding less than kMinClusterShare of the samples are dropped

@@ -6,10 +6,12 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
+#include "charanim/core/image.hpp"
 #include "charanim/core/options.hpp"
 #include "charanim/core/random.hpp"
 
@@ -85,9 +87,7 @@ cv::Mat resized(const cv::Mat& bgr, double scale) {
 
 // Chan–Vese data: Lab scaled to about [0,1] per channel, lightly smoothed against texture.
 cv::Mat chan_vese_data(const cv::Mat& bgr) {
-  cv::Mat f, lab;
-  bgr.convertTo(f, CV_32F, 1.0 / 255.0);
-  cv::cvtColor(f, lab, cv::COLOR_BGR2Lab);
+  cv::Mat lab = to_lab(bgr);
   std::vector<cv::Mat> ch;
   cv::split(lab, ch);
   ch[0] *= 1.0 / 100.0;
@@ -148,7 +148,8 @@ double box_score(const cv::Mat& bgr, const cv::Mat& fg) {
       }
     }
   }
-  if (n_in == 0 || n_out == 0) return -std::numeric_limits<double>::infinity();
+  // A speck is not a character (and its few colours would overlap nothing).
+  if (n_in < 0.01 * W * H || n_out == 0) return -std::numeric_limits<double>::infinity();
   double overlap = 0, left_out = 0;
   for (int k = 0; k < 512; ++k) {
     overlap += std::min(in[k] / n_in, out[k] / n_out);
@@ -169,6 +170,23 @@ cv::Rect centred_box(cv::Size size, double margin) {
   return cv::Rect(mx, my, size.width - 2 * mx, size.height - 2 * my);
 }
 
+// GrabCut's first pass alone (from the box, `iterations`) on a small copy; empty when it keeps
+// nothing.
+cv::Mat quick_grabcut(const cv::Mat& bgr, const cv::Rect& box, int iterations, std::uint64_t seed) {
+  SeededRng rng(seed);  // each call from the same seed: results do not depend on call order
+  GrabCutInput quick;
+  quick.bgr = bgr;
+  quick.box = box;
+  GrabCutRefineOptions o;
+  o.rect_iterations = iterations;
+  o.constrain = false;
+  try {
+    return grabcut_refine(quick, o);
+  } catch (const Error&) {
+    return cv::Mat();
+  }
+}
+
 struct BoxChoice {
   cv::Rect box;          // at the size of the picture given to choose_box
   cv::Mat fg;            // the quick GrabCut's character (0/255) at that size
@@ -179,31 +197,32 @@ struct BoxChoice {
 // keeps the best by box_score. The first candidate is the regions' box.
 BoxChoice choose_box(const cv::Mat& bgr, const std::vector<cv::Rect>& candidates, int iterations,
                      std::uint64_t seed) {
+  // The candidates' GrabCuts are independent: they run side by side (each from the same seed,
+  // so the result is the same in any order or thread), then the best is kept in candidate order.
+  const int n = static_cast<int>(candidates.size());
+  std::vector<cv::Mat> fgs(candidates.size());
+  std::vector<double> scores(candidates.size(), -std::numeric_limits<double>::infinity());
+  cv::parallel_for_(
+      cv::Range(0, n),
+      [&](const cv::Range& range) {
+        for (int i = range.start; i < range.end; ++i) {
+          const cv::Rect box = candidates[static_cast<std::size_t>(i)] & cv::Rect(0, 0, bgr.cols, bgr.rows);
+          if (box.width < 4 || box.height < 4) continue;
+          cv::Mat fg = quick_grabcut(bgr, box, iterations, seed);
+          if (fg.empty()) continue;  // this box holds nothing GrabCut keeps
+          scores[static_cast<std::size_t>(i)] = box_score(bgr, fg);
+          fgs[static_cast<std::size_t>(i)] = std::move(fg);
+        }
+      },
+      n);
   BoxChoice best;
   double best_score = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < candidates.size(); ++i) {
-    const cv::Rect box = candidates[i] & cv::Rect(0, 0, bgr.cols, bgr.rows);
-    if (box.width < 4 || box.height < 4) continue;
-    SeededRng rng(seed);  // each candidate from the same seed: the choice does not depend on order
-    GrabCutInput quick;
-    quick.bgr = bgr;
-    quick.box = box;
-    GrabCutRefineOptions o;
-    o.rect_iterations = iterations;
-    o.constrain = false;
-    cv::Mat fg;
-    try {
-      fg = grabcut_refine(quick, o);
-    } catch (const Error&) {
-      continue;  // this box holds nothing GrabCut keeps
-    }
-    const double score = box_score(bgr, fg);
-    if (score > best_score) {
-      best_score = score;
-      best.box = box;
-      best.fg = fg;
-      best.regions = i == 0;
-    }
+    if (fgs[i].empty() || !(scores[i] > best_score)) continue;
+    best_score = scores[i];
+    best.box = candidates[i] & cv::Rect(0, 0, bgr.cols, bgr.rows);
+    best.fg = fgs[i];
+    best.regions = i == 0;
   }
   return best;
 }
@@ -311,6 +330,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
       const BoxChoice chosen =
           choose_box(quick, candidates, options.grabcut.rect_iterations, options.seed);
       summary.box_candidates = static_cast<int>(candidates.size());
+      if (options.coarse_first_pass) gc.coarse_fg = chosen.fg;  // the winner's first pass
       if (!chosen.fg.empty() && !chosen.regions) {
         // Another box won: the regions chosen as the character are not trusted as seeds; the
         // quick GrabCut's character starts the first pass, and background regions stay definite
@@ -327,6 +347,13 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
       }
     }
     matte.source = "level-set-grabcut";
+  }
+  if (options.coarse_first_pass && gc.coarse_fg.empty() && options.hint_mask.empty()) {
+    // No box choice ran: the first pass runs on its own at choice_size.
+    const double cs = std::min(1.0, static_cast<double>(options.choice_size) / long_side);
+    const cv::Mat quick = resized(image.bgr, cs);
+    gc.coarse_fg = quick_grabcut(quick, scale_rect(gc.box, cs / ws, quick.size()),
+                                 options.grabcut.rect_iterations, options.seed);
   }
   summary.working_box = scale_rect(gc.box, 1.0 / ws, full);
   const cv::Mat hard_small = grabcut_refine(gc, options.grabcut);

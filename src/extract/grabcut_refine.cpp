@@ -119,7 +119,23 @@ cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
   }
   // Both models need samples: fall back to the bare box when the likely pixels fill it or miss it.
   const int n_likely = likely.empty() ? 0 : cv::countNonZero(likely);
-  if (n_likely > 0 && n_likely < box.area()) {
+  cv::Mat coarse;
+  if (!in.coarse_fg.empty()) {
+    CHARANIM_ASSERT(in.coarse_fg.type() == CV_8UC1);
+    cv::Mat f;
+    in.coarse_fg.convertTo(f, CV_32F, 1.0 / 255.0);
+    cv::resize(f, f, in.bgr.size(), 0, 0, cv::INTER_LINEAR);
+    coarse = cv::Mat(in.bgr.size(), CV_8U, cv::Scalar(0));
+    cv::Mat(f >= 0.5f)(box).copyTo(coarse(box));
+  }
+  const int n_coarse = coarse.empty() ? 0 : cv::countNonZero(coarse);
+  // A coarse pass that kept only a speck (under 5% of the box) is not trusted: the first pass runs.
+  const bool from_coarse = n_coarse >= 0.05 * box.area() && n_coarse < box.area();
+  if (from_coarse) {
+    // The first pass was run at a smaller size: its character starts the constrained pass.
+    mask(box).setTo(cv::GC_PR_BGD);
+    mask.setTo(cv::GC_PR_FGD, coarse);
+  } else if (n_likely > 0 && n_likely < box.area()) {
     mask(box).setTo(cv::GC_PR_BGD);
     mask.setTo(cv::GC_PR_FGD, likely);
     run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_MASK);
@@ -127,17 +143,18 @@ cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
     run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_RECT);
   }
 
-  if (o.constrain) {
+  if (o.constrain || from_coarse) {
     // The region constraints replace the user's touch-up strokes: definite labels from the
-    // Chan–Vese regions, every other pixel keeps GrabCut's probable label.
+    // Chan–Vese regions, every other pixel keeps GrabCut's probable label. Without constraints
+    // a coarse first pass is still refined at this size.
     const int r = std::max(1, static_cast<int>(std::lround(o.interior_erosion *
                                                            std::max(in.bgr.cols, in.bgr.rows))));
     const cv::Mat fg_now = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);
-    if (!in.sure_fg.empty()) {
+    if (o.constrain && !in.sure_fg.empty()) {
       // Only where the first pass agrees, so a wrongly chosen region does not force itself in.
       mask.setTo(cv::GC_FGD, eroded(in.sure_fg, r) & fg_now);
     }
-    if (!in.sure_bg.empty()) mask.setTo(cv::GC_BGD, eroded(in.sure_bg, r));
+    if (o.constrain && !in.sure_bg.empty()) mask.setTo(cv::GC_BGD, eroded(in.sure_bg, r));
     cv::Mat outside(in.bgr.size(), CV_8U, cv::Scalar(255));
     outside(box).setTo(0);
     mask.setTo(cv::GC_BGD, outside);

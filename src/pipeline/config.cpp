@@ -90,6 +90,7 @@ template <class V> void fields(V& v, ExtractOptions& o) {
   v("box_padding", o.box_padding);
   v("choose_box", o.choose_box);
   v("choice_size", o.choice_size);
+  v("coarse_first_pass", o.coarse_first_pass);
   v("uniform_stddev", o.uniform_stddev);
   v("chan_vese", o.chan_vese);
   v("regions", o.regions);

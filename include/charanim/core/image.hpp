@@ -31,6 +31,12 @@ cv::Mat to_bgra(const cv::Mat& bgr, const cv::Mat& alpha);
 // Rec. 601 luma in [0, 255] as CV_32F, from BGR or BGRA.
 cv::Mat luminance(const cv::Mat& colour);
 
+// CIE L*a*b* (D65, sRGB primaries and transfer curve, as OpenCV's COLOR_BGR2Lab) of an 8-bit
+// BGR picture as CV_32FC3 in its own units: L 0–100, a and b about −128…127. Written here because
+// OpenCV's conversion fills its lookup tables on first use (≈ 0.15 s per process, measured with
+// OpenCV 4.6), which a one-picture command would pay every time.
+cv::Mat to_lab(const cv::Mat& bgr);
+
 // True when every pixel of `alpha` equals `value`.
 bool is_constant(const cv::Mat& alpha, int value);
 

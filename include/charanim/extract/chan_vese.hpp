@@ -32,7 +32,7 @@ struct ChanVeseOptions {
   double lambda2 = 1.0;       // λ2: weight of the outside data term
   double dt = 0.5;            // time step of the explicit scheme (halved when F would rise)
   double epsilon = 1.0;       // ε of H_ε and δ_ε
-  double tolerance = 1e-3;    // stop when fewer than this share of pixels changed side in a step
+  double tolerance = 1e-3;    // stop when fewer than this share of the domain's pixels changed side in a step
   int max_iterations = 200;   // iterations at most per two-phase solve
   double init_period = 10.0;  // period, in pixels, of the checkerboard initial φ
   std::optional<std::string> validate() const;
@@ -48,7 +48,8 @@ struct ChanVeseSummary {
 
 // Two-phase solve on `data` (CV_32FC3, values about [0,1]) restricted to `domain` (CV_8U,
 // non-zero = part of the problem; empty = whole picture). `initial_phi` (CV_32F) may be empty
-// (checkerboard). Returns φ (CV_32F); inside = φ > 0. The data term is zero outside the domain.
+// (checkerboard). Returns φ (CV_32F); inside = φ > 0. Every term of F is integrated over the
+// domain only and φ outside it is left as it was; the tolerance counts the domain's pixels.
 cv::Mat chan_vese_two_phase(const cv::Mat& data, const cv::Mat& domain, const cv::Mat& initial_phi,
                             const ChanVeseOptions& options, ChanVeseSummary* summary = nullptr);
 

@@ -10,8 +10,12 @@
 // GC_PR_BGD, so the first colour models already see the background colours inside the box
 // (all labels inside the box stay free; only the initial models differ from a bare rectangle).
 //
-// Speed: both passes run on a reduced copy (`working_size`); the full-size boundary is then
-// recovered by soft_alpha()'s guided filter in a band around it (coarse-to-fine).
+// Speed (coarse-to-fine): GrabCut's first pass from a bare box is its slow part (the first
+// max-flow, on colour models that know nothing yet, costs several later passes). When
+// `coarse_fg` is given — the character from a first pass on a smaller copy, which the box choice
+// in extract.cpp has already run — it is upsampled to start the constrained pass as GC_PR_FGD
+// and the first pass is skipped. Both passes run on a reduced copy (`working_size`); the
+// full-size boundary is then recovered by soft_alpha()'s guided filter in a band around it.
 
 #include <optional>
 #include <string>
@@ -40,6 +44,8 @@ struct GrabCutInput {
   cv::Mat sure_fg;        // CV_8U 255 = a character region (eroded here), may be empty
   cv::Mat sure_bg;        // CV_8U 255 = a background region (eroded here), may be empty
   cv::Mat likely_fg;      // CV_8U 255 = probably the character (first pass GC_PR_FGD), may be empty
+  cv::Mat coarse_fg;      // CV_8U 255 = the first pass's character found at a smaller size, may be empty:
+                          // when given, it replaces the first pass (any size, resized here)
 };
 
 // Returns the hard matte (CV_8U 0/255) at working size: GrabCut's foreground, in its largest

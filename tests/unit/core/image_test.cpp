@@ -1,6 +1,7 @@
 #include "charanim/core/image.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "charanim/core/anchors.hpp"
 #include "charanim/core/error.hpp"
@@ -24,6 +25,40 @@ TEST(Image, IsConstant) {
   EXPECT_TRUE(is_constant(a, 255));
   a.at<uchar>(2, 3) = 254;
   EXPECT_FALSE(is_constant(a, 255));
+}
+
+TEST(Image, ToLabAgreesWithOpenCvOnEveryLevelAndRandomColours) {
+  // Every grey level and every primary ramp, then random colours: the hand-written conversion
+  // must give OpenCV's float COLOR_BGR2Lab to well within a just-noticeable difference (≈ 1–2
+  // units). They are not equal: OpenCV's float path interpolates tables (mid grey 120 gives
+  // L 50.24 there, 50.43 by the formula), this one evaluates the formulas.
+  cv::Mat bgr(8, 256, CV_8UC3);
+  for (int v = 0; v < 256; ++v) {
+    const auto u = static_cast<std::uint8_t>(v);
+    bgr.at<cv::Vec3b>(0, v) = {u, u, u};
+    bgr.at<cv::Vec3b>(1, v) = {u, 0, 0};
+    bgr.at<cv::Vec3b>(2, v) = {0, u, 0};
+    bgr.at<cv::Vec3b>(3, v) = {0, 0, u};
+  }
+  cv::RNG rng(7);
+  rng.fill(bgr.rowRange(4, 8), cv::RNG::UNIFORM, 0, 256);
+  cv::Mat f, expected;
+  bgr.convertTo(f, CV_32F, 1.0 / 255.0);
+  cv::cvtColor(f, expected, cv::COLOR_BGR2Lab);
+  const cv::Mat lab = to_lab(bgr);
+  ASSERT_EQ(lab.type(), CV_32FC3);
+  ASSERT_EQ(lab.size(), bgr.size());
+  double worst = 0;
+  const cv::Mat diff = cv::abs(lab - expected);
+  cv::minMaxLoc(diff.reshape(1), nullptr, &worst);
+  EXPECT_LT(worst, 0.5) << "largest L, a or b difference";
+  EXPECT_NEAR(lab.at<cv::Vec3f>(0, 255)[0], 100.0f, 0.01f);  // white
+  EXPECT_NEAR(lab.at<cv::Vec3f>(0, 0)[0], 0.0f, 0.01f);      // black
+  EXPECT_NEAR(lab.at<cv::Vec3f>(0, 120)[0], 50.43f, 0.01f);  // 116 · (((120/255 + 0.055)/1.055)^2.4)^(1/3) − 16
+  const cv::Vec3f red = lab.at<cv::Vec3f>(3, 255);           // sRGB red: L*a*b* (53.24, 80.09, 67.20)
+  EXPECT_NEAR(red[0], 53.24f, 0.02f);
+  EXPECT_NEAR(red[1], 80.09f, 0.05f);
+  EXPECT_NEAR(red[2], 67.20f, 0.05f);
 }
 
 TEST(Anchors, AppendAndReverse) {
