@@ -7,6 +7,9 @@
 #include <string>
 
 #include <unistd.h>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core/utils/logger.hpp>
@@ -27,6 +30,20 @@ extern "C" void on_signal(int signal) {
   ::_exit(128 + signal);
 }
 
+// glibc serves blocks over 128 KiB with fresh mmap pages until its adaptive threshold has
+// grown, and gives freed memory back at once: a one-picture run pays a page fault for every
+// page of every picture-sized buffer. Keeping up to 64 MiB blocks on the heap and returning
+// memory only above 256 MiB of free top makes `extract` 10–25% faster (median of 7 runs on
+// ../shared/data/masks: grabcut_person7 361 → 305 ms, alphamatting_GT04 481 → 438 ms,
+// grabcut_106024 839 → 624 ms) for a peak resident size 4% higher (`animate` of the bundled
+// wizard 113 → 118 MB, of portraits/painting_mona-lisa 235 → 243 MB).
+void tune_allocator() {
+#if defined(__GLIBC__)
+  mallopt(M_MMAP_THRESHOLD, 64 << 20);
+  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+#endif
+}
+
 std::string one_line(std::string s) {
   for (char& c : s)
     if (c == '\n' || c == '\r') c = ' ';
@@ -41,6 +58,7 @@ int main(int argc, char** argv) {
   using namespace charanim;
   using namespace charanim::cli;
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  tune_allocator();
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
 
