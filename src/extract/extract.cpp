@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <climits>
+#include <exception>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -187,44 +188,41 @@ cv::Mat quick_grabcut(const cv::Mat& bgr, const cv::Rect& box, int iterations, s
   }
 }
 
-struct BoxChoice {
-  cv::Rect box;          // at the size of the picture given to choose_box
-  cv::Mat fg;            // the quick GrabCut's character (0/255) at that size
-  bool regions = false;  // the regions' own box won
+// One candidate box and its quick GrabCut (at choice_size), scored by box_score.
+struct Candidate {
+  cv::Rect box;
+  cv::Mat fg;  // 0/255, empty when GrabCut kept nothing
+  double score = -std::numeric_limits<double>::infinity();
 };
 
-// Tries each candidate box with a quick GrabCut (rect mode, the given iterations) on `bgr` and
-// keeps the best by box_score. The first candidate is the regions' box.
-BoxChoice choose_box(const cv::Mat& bgr, const std::vector<cv::Rect>& candidates, int iterations,
-                     std::uint64_t seed) {
-  // The candidates' GrabCuts are independent: they run side by side (each from the same seed,
-  // so the result is the same in any order or thread), then the best is kept in candidate order.
-  const int n = static_cast<int>(candidates.size());
-  std::vector<cv::Mat> fgs(candidates.size());
-  std::vector<double> scores(candidates.size(), -std::numeric_limits<double>::infinity());
+Candidate try_box(const cv::Mat& bgr, const cv::Rect& box, int iterations, std::uint64_t seed) {
+  Candidate c;
+  c.box = box & cv::Rect(0, 0, bgr.cols, bgr.rows);
+  if (c.box.width < 4 || c.box.height < 4) return c;
+  c.fg = quick_grabcut(bgr, c.box, iterations, seed);  // same seed for all: order-independent
+  if (!c.fg.empty()) c.score = box_score(bgr, c.fg);
+  return c;
+}
+
+// Runs `a` and `b` side by side on two threads (cv::parallel_for_); the first exception thrown
+// by either is rethrown here once both are done.
+template <class A, class B> void side_by_side(A&& a, B&& b) {
+  std::exception_ptr failure[2];
   cv::parallel_for_(
-      cv::Range(0, n),
+      cv::Range(0, 2),
       [&](const cv::Range& range) {
         for (int i = range.start; i < range.end; ++i) {
-          const cv::Rect box = candidates[static_cast<std::size_t>(i)] & cv::Rect(0, 0, bgr.cols, bgr.rows);
-          if (box.width < 4 || box.height < 4) continue;
-          cv::Mat fg = quick_grabcut(bgr, box, iterations, seed);
-          if (fg.empty()) continue;  // this box holds nothing GrabCut keeps
-          scores[static_cast<std::size_t>(i)] = box_score(bgr, fg);
-          fgs[static_cast<std::size_t>(i)] = std::move(fg);
+          try {
+            if (i == 0) a();
+            else b();
+          } catch (...) {
+            failure[i] = std::current_exception();
+          }
         }
       },
-      n);
-  BoxChoice best;
-  double best_score = -std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < candidates.size(); ++i) {
-    if (fgs[i].empty() || !(scores[i] > best_score)) continue;
-    best_score = scores[i];
-    best.box = candidates[i] & cv::Rect(0, 0, bgr.cols, bgr.rows);
-    best.fg = fgs[i];
-    best.regions = i == 0;
-  }
-  return best;
+      2);
+  for (const std::exception_ptr& f : failure)
+    if (f) std::rethrow_exception(f);
 }
 
 }  // namespace
@@ -277,11 +275,35 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   ExtractSummary& summary = matte.summary;
   const int long_side = std::max(full.width, full.height);
 
-  // 1–2. Chan–Vese regions and the character among them, at region_size.
+  // 1–2. Chan–Vese regions and the character among them, at region_size. With no hint, the
+  // boxes GrabCut may start from are tried at choice_size at the same time: the two centred
+  // boxes on one thread while the other finds the regions and then tries their box.
   const double rs = std::min(1.0, static_cast<double>(options.region_size) / long_side);
   const cv::Mat small = resized(image.bgr, rs);
-  const cv::Mat phases = chan_vese_phases(chan_vese_data(small), options.chan_vese, options.split_depth);
-  const CharacterRegions regions = find_character_regions(small, phases, options.regions);
+  const bool choosing = !options.hint_rect && options.hint_mask.empty() && options.choose_box;
+  const double cs = std::min(1.0, static_cast<double>(options.choice_size) / long_side);
+  const cv::Mat quick = resized(image.bgr, cs);
+  const cv::Size qsize = quick.size();
+  const int qpad = std::max(
+      1, static_cast<int>(std::lround(options.box_padding * std::max(qsize.width, qsize.height))));
+  const int quick_iterations = options.grabcut.rect_iterations;
+  CharacterRegions regions;
+  std::vector<Candidate> candidates(choosing ? 3 : 0);  // the regions' box, then the centred ones
+  side_by_side(
+      [&] {
+        SeededRng task_rng(options.seed);  // this task's thread: k-means of the region choice
+        const cv::Mat phases = chan_vese_phases(chan_vese_data(small), options.chan_vese, options.split_depth);
+        regions = find_character_regions(small, phases, options.regions);
+        if (choosing && regions.box.area() > 0) {
+          candidates[0] = try_box(quick, padded(scale_rect(regions.box, cs / rs, qsize), qpad, qsize),
+                                  quick_iterations, options.seed);
+        }
+      },
+      [&] {
+        if (!choosing) return;
+        candidates[1] = try_box(quick, centred_box(qsize, 0.03), quick_iterations, options.seed);
+        candidates[2] = try_box(quick, centred_box(qsize, 0.15), quick_iterations, options.seed);
+      });
   summary.phases = 1 << options.split_depth;
   summary.regions = static_cast<int>(regions.info.size());
   for (const RegionInfo& r : regions.info) summary.character_regions += r.character ? 1 : 0;
@@ -317,21 +339,15 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     gc.sure_bg = nearest(regions.background, wsize);
     // The first pass's seeds, used only with GrabCutRefineOptions::init_with_regions.
     gc.likely_fg = nearest(regions.character, wsize);
-    if (options.choose_box) {
-      const double cs = std::min(1.0, static_cast<double>(options.choice_size) / long_side);
-      const cv::Mat quick = resized(image.bgr, cs);
-      const cv::Size qsize = quick.size();
-      const int qpad = std::max(
-          1,
-          static_cast<int>(std::lround(options.box_padding * std::max(qsize.width, qsize.height))));
-      const std::vector<cv::Rect> candidates = {
-          padded(scale_rect(regions.box, cs / rs, qsize), qpad, qsize), centred_box(qsize, 0.03),
-          centred_box(qsize, 0.15)};
-      const BoxChoice chosen =
-          choose_box(quick, candidates, options.grabcut.rect_iterations, options.seed);
+    if (choosing) {
+      // The best box by box_score, the regions' box on ties.
+      std::size_t best = 0;
+      for (std::size_t i = 1; i < candidates.size(); ++i)
+        if (candidates[i].score > candidates[best].score) best = i;
+      const Candidate& chosen = candidates[best];
       summary.box_candidates = static_cast<int>(candidates.size());
-      if (options.coarse_first_pass) gc.coarse_fg = chosen.fg;  // the winner's first pass
-      if (!chosen.fg.empty() && !chosen.regions) {
+      if (options.coarse_first_pass && std::isfinite(chosen.score)) gc.coarse_fg = chosen.fg;  // its first pass
+      if (!chosen.fg.empty() && best != 0) {
         // Another box won: the regions chosen as the character are not trusted as seeds; the
         // quick GrabCut's character starts the first pass, and background regions stay definite
         // background only away from it.
@@ -348,14 +364,12 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     }
     matte.source = "level-set-grabcut";
   }
-  if (options.coarse_first_pass && gc.coarse_fg.empty() && options.hint_mask.empty()) {
+  if (options.coarse_first_pass && !choosing && options.hint_mask.empty()) {
     // No box choice ran: the first pass runs on its own at choice_size.
-    const double cs = std::min(1.0, static_cast<double>(options.choice_size) / long_side);
-    const cv::Mat quick = resized(image.bgr, cs);
-    gc.coarse_fg = quick_grabcut(quick, scale_rect(gc.box, cs / ws, quick.size()),
-                                 options.grabcut.rect_iterations, options.seed);
+    gc.coarse_fg = quick_grabcut(quick, scale_rect(gc.box, cs / ws, qsize), quick_iterations, options.seed);
   }
   summary.working_box = scale_rect(gc.box, 1.0 / ws, full);
+  SeededRng pass_rng(options.seed);  // the side-by-side tasks may have used this thread's generator
   const cv::Mat hard_small = grabcut_refine(gc, options.grabcut);
   summary.grabcut_ms = ms_since(t1);
 

@@ -8,9 +8,11 @@
 //     regions' box and boxes centred in the frame), each tried with a quick GrabCut on a
 //     small copy (`choice_size`); the one whose character and background are most distinct in
 //     colour and whose character touches the frame least is kept (`box_score` in extract.cpp).
+//     The centred boxes are tried on a second thread while the regions are found.
 //  3. Constraints (grabcut_refine.hpp): eroded region interiors are definite foreground, the
-//     outside of the box and the background regions definite background; GrabCut runs again.
-//     Both GrabCut passes run at `working_size`.
+//     outside of the box and the background regions definite background; GrabCut runs again
+//     at `working_size`, started from the chosen box's quick GrabCut (coarse-to-fine, with
+//     `coarse_first_pass`; else GrabCut's first pass runs at `working_size` too).
 //  4. Full size (soft_alpha.hpp): the matte is upsampled and a guided filter over the full-size
 //     picture snaps it to the picture's edges and gives it a soft band.
 //
@@ -38,8 +40,8 @@ struct ExtractSummary {
   cv::Rect working_box;        // the box that started GrabCut, at full size
   int box_candidates = 0;      // boxes tried (choose_box), 0 when only the regions' box was used
   std::string box_from;        // "regions" or "centred": which candidate won (empty: no choice)
-  double regions_ms = 0;       // Chan–Vese + region choice
-  double grabcut_ms = 0;       // both GrabCut passes
+  double regions_ms = 0;       // Chan–Vese + region choice, side by side with the box candidates' quick GrabCuts
+  double grabcut_ms = 0;       // the working-size GrabCut (and its first pass when no box choice ran)
   double refine_ms = 0;        // full-size upsampling and soft alpha
   double total_ms = 0;         // the whole extraction
 };
