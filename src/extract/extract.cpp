@@ -118,14 +118,17 @@ cv::Mat nearest(const cv::Mat& m, cv::Size size) {
 }
 
 // How well a hard matte `fg` (CV_8U, 0/255) of `bgr` reads as the whole character in front of
-// a background, higher is better. Three penalties, each a share in [0, 1]:
+// a background, from the quick GrabCut in `box`, higher is better. Four penalties, each a share
+// in [0, 1]:
 //  - the overlap of the two sides' colour distributions (histogram intersection, 8 bins per
 //    channel: 0 = no colour in common, 1 = the same distribution);
 //  - the share of the picture's frame the character covers (a character is framed by
 //    background; a matte that runs along the frame has taken the background in);
 //  - the share of the picture left outside the matte in colours the frame does not have
-//    (something that is not background was left out: a matte of half the character).
-double box_score(const cv::Mat& bgr, const cv::Mat& fg) {
+//    (something that is not background was left out: a matte of half the character);
+//  - the share of the box's sides inside the picture that the character runs along (the box
+//    cut the character).
+double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
   const int W = bgr.cols, H = bgr.rows;
   const int band = std::max(1, static_cast<int>(std::lround(0.03 * std::min(W, H))));
   std::vector<double> in(512, 0.0), out(512, 0.0), frame_colours(512, 0.0);
@@ -161,7 +164,23 @@ double box_score(const cv::Mat& bgr, const cv::Mat& fg) {
     frame += (fg.at<std::uint8_t>(0, x) > 0) + (fg.at<std::uint8_t>(H - 1, x) > 0);
   for (int y = 0; y < H; ++y)
     frame += (fg.at<std::uint8_t>(y, 0) > 0) + (fg.at<std::uint8_t>(y, W - 1) > 0);
-  return -overlap - frame / (2.0 * (W + H)) - left_out / (n_in + n_out);
+  // The box's own sides, where they lie inside the picture: GrabCut cannot reach past them, so
+  // a character that runs along them has been cut by the box (an arm, a shirt left outside).
+  double cut = 0, sides = 0;
+  auto side = [&](cv::Point a, cv::Point step, int n) {
+    for (int k = 0; k < n; ++k, a += step) {
+      if (a.x <= 0 || a.y <= 0 || a.x >= W - 1 || a.y >= H - 1) continue;  // on the frame
+      sides += 1;
+      cut += fg.at<std::uint8_t>(a) > 0;
+    }
+  };
+  const int x0 = box.x, y0 = box.y, x1 = box.x + box.width - 1, y1 = box.y + box.height - 1;
+  side({x0, y0}, {1, 0}, box.width);
+  side({x0, y1}, {1, 0}, box.width);
+  side({x0, y0}, {0, 1}, box.height);
+  side({x1, y0}, {0, 1}, box.height);
+  const double box_cut = sides > 0 ? cut / sides : 0.0;
+  return -overlap - frame / (2.0 * (W + H)) - left_out / (n_in + n_out) - box_cut;
 }
 
 // A box inset by `margin` (share of each side) from the frame of `size`.
@@ -200,7 +219,7 @@ Candidate try_box(const cv::Mat& bgr, const cv::Rect& box, int iterations, std::
   c.box = box & cv::Rect(0, 0, bgr.cols, bgr.rows);
   if (c.box.width < 4 || c.box.height < 4) return c;
   c.fg = quick_grabcut(bgr, c.box, iterations, seed);  // same seed for all: order-independent
-  if (!c.fg.empty()) c.score = box_score(bgr, c.fg);
+  if (!c.fg.empty()) c.score = box_score(bgr, c.fg, c.box);
   return c;
 }
 
