@@ -66,6 +66,15 @@ cv::Mat to_lab(const cv::Mat& bgr) {
   return lab;
 }
 
+cv::Mat resize_mask(const cv::Mat& mask, cv::Size size) {
+  CHARANIM_ASSERT(mask.type() == CV_8UC1);
+  if (mask.size() == size) return (mask > 0) & 255;
+  cv::Mat f;
+  cv::Mat(mask > 0).convertTo(f, CV_32F, 1.0 / 255.0);
+  cv::resize(f, f, size, 0, 0, cv::INTER_LINEAR);
+  return f >= 0.5f;
+}
+
 bool is_constant(const cv::Mat& alpha, int value) {
   CHARANIM_ASSERT(alpha.type() == CV_8UC1);
   double lo = 0, hi = 0;

@@ -301,7 +301,10 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   const cv::Mat small = resized(image.bgr, rs);
   const bool choosing = !options.hint_rect && options.hint_mask.empty() && options.choose_box;
   const double cs = std::min(1.0, static_cast<double>(options.choice_size) / long_side);
-  const cv::Mat quick = resized(image.bgr, cs);
+  // The quick passes' picture: for the box choice, or for the first pass on its own (not with a
+  // --mask, which needs neither).
+  const bool need_quick = choosing || (options.coarse_first_pass && options.hint_mask.empty());
+  const cv::Mat quick = need_quick ? resized(image.bgr, cs) : cv::Mat();
   const cv::Size qsize = quick.size();
   const int qpad = std::max(
       1, static_cast<int>(std::lround(options.box_padding * std::max(qsize.width, qsize.height))));
@@ -394,15 +397,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
 
   // 4. Full size: upsample, snap to the picture's edges and soften the boundary.
   const auto t2 = Clock::now();
-  cv::Mat hard;
-  if (wsize == full) {
-    hard = hard_small;
-  } else {
-    cv::Mat f;
-    hard_small.convertTo(f, CV_32F, 1.0 / 255.0);
-    cv::resize(f, f, full, 0, 0, cv::INTER_LINEAR);
-    hard = f >= 0.5f;
-  }
+  const cv::Mat hard = wsize == full ? hard_small : resize_mask(hard_small, full);
   matte.alpha = soft_alpha(hard, image.bgr, 1.0 / ws, options.soft);
   matte.box = bounding_box(matte.alpha);
   if (matte.box.area() == 0) throw Error(ErrorCode::nothing_to_animate, "no character found");

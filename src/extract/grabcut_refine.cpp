@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
+#include "charanim/core/image.hpp"
 #include "charanim/core/options.hpp"
 
 namespace charanim {
@@ -122,11 +123,8 @@ cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
   cv::Mat coarse;
   if (!in.coarse_fg.empty()) {
     CHARANIM_ASSERT(in.coarse_fg.type() == CV_8UC1);
-    cv::Mat f;
-    in.coarse_fg.convertTo(f, CV_32F, 1.0 / 255.0);
-    cv::resize(f, f, in.bgr.size(), 0, 0, cv::INTER_LINEAR);
     coarse = cv::Mat(in.bgr.size(), CV_8U, cv::Scalar(0));
-    cv::Mat(f >= 0.5f)(box).copyTo(coarse(box));
+    resize_mask(in.coarse_fg, in.bgr.size())(box).copyTo(coarse(box));
   }
   const int n_coarse = coarse.empty() ? 0 : cv::countNonZero(coarse);
   // A coarse pass that kept only a speck (under 5% of the box) is not trusted: the first pass runs.

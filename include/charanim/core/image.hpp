@@ -37,6 +37,11 @@ cv::Mat luminance(const cv::Mat& colour);
 // OpenCV 4.6), which a one-picture command would pay every time.
 cv::Mat to_lab(const cv::Mat& bgr);
 
+// A hard mask (CV_8UC1, 0 / non-zero) at another size: the mask as 0 / 1 interpolated bilinearly,
+// then ≥ ½ — a smooth boundary, where nearest-neighbour scaling would make it a staircase of the
+// small mask's pixels. Returns 0 / 255; a copy when the size is the mask's own.
+cv::Mat resize_mask(const cv::Mat& mask, cv::Size size);
+
 // True when every pixel of `alpha` equals `value`.
 bool is_constant(const cv::Mat& alpha, int value);
 

@@ -27,6 +27,21 @@ TEST(Image, IsConstant) {
   EXPECT_FALSE(is_constant(a, 255));
 }
 
+TEST(Image, ResizeMaskKeepsASmoothBinaryBoundary) {
+  cv::Mat small(50, 60, CV_8U, cv::Scalar(0)), big(150, 180, CV_8U, cv::Scalar(0));
+  cv::circle(small, {30, 25}, 15, cv::Scalar(255), cv::FILLED);
+  cv::circle(big, {91, 76}, 45, cv::Scalar(255), cv::FILLED);  // the same disk, 3× (pixel centres)
+  const cv::Mat up = resize_mask(small, big.size());
+  ASSERT_EQ(up.type(), CV_8UC1);
+  EXPECT_EQ(cv::countNonZero((up != 0) & (up != 255)), 0);
+  // Nearest-neighbour scaling leaves 3-pixel steps; the bilinear threshold follows the circle.
+  cv::Mat nearest;
+  cv::resize(small, nearest, big.size(), 0, 0, cv::INTER_NEAREST);
+  EXPECT_LT(cv::countNonZero(up != big), cv::countNonZero(nearest != big));
+  EXPECT_LT(cv::countNonZero(up != big), 0.03 * cv::countNonZero(big));
+  EXPECT_EQ(cv::countNonZero(resize_mask(small, small.size()) != small), 0);
+}
+
 TEST(Image, ToLabAgreesWithOpenCvOnEveryLevelAndRandomColours) {
   // Every grey level and every primary ramp, then random colours: the hand-written conversion
   // must give OpenCV's float COLOR_BGR2Lab to well within a just-noticeable difference (≈ 1–2

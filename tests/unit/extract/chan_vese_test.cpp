@@ -1,5 +1,7 @@
 #include "charanim/extract/chan_vese.hpp"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
@@ -52,6 +54,37 @@ TEST(ChanVese, TwoColourPictureIsSplitExactly) {
   if (inside.at<std::uint8_t>(28, 45) == 0) inside = ~inside;
   EXPECT_EQ(cv::countNonZero(inside != disk), 0) << s.message << " after " << s.iterations << " steps";
   EXPECT_TRUE(s.converged) << s.message;
+}
+
+TEST(ChanVese, ASplitOfOneDomainStopsByTheToleranceAndLeavesTheRestAlone) {
+  // The domain is the picture's right part, holding a disk; the left part is noise. Only the
+  // domain's pixels count: the split must converge on its own pixels, well before
+  // max_iterations, and φ outside the domain must stay as it started.
+  cv::Mat disk;
+  cv::Mat data = two_colour(&disk);
+  cv::Mat noise(data.size(), CV_32FC3);
+  cv::RNG rng(3);
+  rng.fill(noise, cv::RNG::UNIFORM, 0.0, 1.0);
+  const cv::Rect left(0, 0, 22, data.rows);
+  noise(left).copyTo(data(left));
+  cv::Mat domain(data.size(), CV_8U, cv::Scalar(255));
+  domain(left).setTo(0);
+  cv::Mat phi0(data.size(), CV_32F);
+  for (int y = 0; y < phi0.rows; ++y)
+    for (int x = 0; x < phi0.cols; ++x)
+      phi0.at<float>(y, x) = static_cast<float>(std::sin(x * CV_PI / 5) * std::sin(y * CV_PI / 5));
+  ChanVeseSummary s;
+  const cv::Mat phi = chan_vese_two_phase(data, domain, phi0, ChanVeseOptions{}, &s);
+  EXPECT_TRUE(s.converged) << s.message;
+  EXPECT_LT(s.iterations, ChanVeseOptions{}.max_iterations / 2);
+  EXPECT_EQ(cv::countNonZero(phi(left) != phi0(left)), 0);
+  cv::Mat inside = (phi > 0) & domain;
+  if (inside.at<std::uint8_t>(28, 45) == 0) inside = ~(phi > 0) & domain;
+  // Exact away from the picture's frame (a few frame pixels, where the initial φ runs along the
+  // edge, are still on their way when fewer than the tolerance's share change side per step).
+  const cv::Rect away(1, 1, data.cols - 2, data.rows - 2);
+  EXPECT_EQ(cv::countNonZero((inside != (disk & domain))(away)), 0)
+      << s.message << " after " << s.iterations << " steps";
 }
 
 TEST(ChanVese, RepeatedSplittingSeparatesFourColours) {

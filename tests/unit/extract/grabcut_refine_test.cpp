@@ -64,6 +64,54 @@ TEST(GrabCutHoles, SmallEnclosedHolesAreFilledLargeOnesAndOpenGapsStay) {
   EXPECT_EQ(cv::countNonZero(without_small_holes(m, 0.0) != m), 0);
 }
 
+// A red and a blue disk side by side on a grey, lightly noisy ground, both inside one box.
+cv::Mat two_disks(cv::Mat* red, cv::Mat* blue) {
+  cv::Mat bgr(160, 240, CV_8UC3, cv::Scalar(128, 128, 128));
+  cv::Mat noise(bgr.size(), CV_8UC3);
+  cv::RNG rng(11);
+  rng.fill(noise, cv::RNG::UNIFORM, 0, 24);
+  bgr += noise;
+  red->create(bgr.size(), CV_8U);
+  blue->create(bgr.size(), CV_8U);
+  red->setTo(0);
+  blue->setTo(0);
+  cv::circle(*red, {80, 80}, 34, cv::Scalar(255), cv::FILLED);
+  cv::circle(*blue, {150, 80}, 34, cv::Scalar(255), cv::FILLED);
+  bgr.setTo(cv::Scalar(40, 40, 220), *red);
+  bgr.setTo(cv::Scalar(220, 60, 40), *blue);
+  return bgr;
+}
+
+double iou(const cv::Mat& a, const cv::Mat& b) {
+  return static_cast<double>(cv::countNonZero(a & b)) / cv::countNonZero(a | b);
+}
+
+TEST(GrabCutRefine, ACoarseCharacterStartsTheConstrainedPass) {
+  cv::Mat red, blue;
+  GrabCutInput in;
+  in.bgr = two_disks(&red, &blue);
+  in.box = cv::Rect(30, 30, 180, 100);
+  const GrabCutRefineOptions o;
+  // From the bare box both disks are the character (two pieces 2 px apart); given the red disk
+  // found at half size, the constrained pass starts from it, its colour model is red and the
+  // blue disk is background.
+  const cv::Mat from_box = grabcut_refine(in, o);
+  EXPECT_GT(cv::countNonZero(from_box & blue), 0.9 * cv::countNonZero(blue));
+  cv::Mat half;
+  cv::resize(red, half, {120, 80}, 0, 0, cv::INTER_AREA);
+  in.coarse_fg = half >= 128;
+  const cv::Mat from_coarse = grabcut_refine(in, o);
+  EXPECT_GT(iou(from_coarse, red), 0.95);
+  EXPECT_EQ(cv::countNonZero(from_coarse & blue), 0);
+  // A coarse result that is a speck (under 5% of the box) is not trusted: the first pass runs,
+  // as with no coarse result at all.
+  in.coarse_fg = cv::Mat(half.size(), CV_8U, cv::Scalar(0));
+  cv::circle(in.coarse_fg, {40, 40}, 3, cv::Scalar(255), cv::FILLED);
+  const cv::Mat speck = grabcut_refine(in, o);
+  in.coarse_fg.release();
+  EXPECT_EQ(cv::countNonZero(speck != grabcut_refine(in, o)), 0);
+}
+
 TEST(GrabCutRefine, PieceAndHoleOptionsAreValidated) {
   GrabCutRefineOptions o;
   EXPECT_FALSE(o.validate());
