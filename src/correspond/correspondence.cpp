@@ -679,19 +679,29 @@ std::optional<Eigen::Vector2d> consistent_target(const cv::Mat& ab, const cv::Ma
   return q;
 }
 
-// How many pixels of `where` (every 4th row and column) have consistent flows.
-int consistent_count(const cv::Mat& ab, const cv::Mat& ba, const cv::Mat& where, double tolerance) {
+// How well the flow F overlays B on A over `where` (every 4th row and column): mean
+// |A(p) − B(p + F(p))| of the grey levels, the ghosting (METRICS.md) its anchors would leave.
+double flow_overlay_error(const cv::Mat& grey_a, const cv::Mat& grey_b, const cv::Mat& ab,
+                          const cv::Mat& where) {
+  double sum = 0;
   int n = 0;
-  for (int y = 0; y < where.rows; y += 4)
-    for (int x = 0; x < where.cols; x += 4)
-      if (where.at<std::uint8_t>(y, x) &&
-          consistent_target(ab, ba, Eigen::Vector2d(x, y), tolerance))
-        ++n;
-  return n;
+  for (int y = 0; y < where.rows; y += 4) {
+    for (int x = 0; x < where.cols; x += 4) {
+      if (!where.at<std::uint8_t>(y, x)) continue;
+      const cv::Vec2f f = ab.at<cv::Vec2f>(y, x);
+      const float qx = std::clamp(x + f[0], 0.f, grey_b.cols - 1.f);
+      const float qy = std::clamp(y + f[1], 0.f, grey_b.rows - 1.f);
+      cv::Mat v;
+      cv::getRectSubPix(grey_b, {1, 1}, {qx, qy}, v, CV_32F);
+      sum += std::abs(grey_a.at<std::uint8_t>(y, x) - v.at<float>(0, 0));
+      ++n;
+    }
+  }
+  return n ? sum / n : 0.0;
 }
 
-// Dense registration A → B and B → A by DIS (preset MEDIUM). With a coarse displacement
-// `coarse` (A → B, may be empty), coarse to fine: B is first pulled back onto A's frame,
+// Dense registration A → B and (when `ba` is given) B → A by DIS (preset MEDIUM). With a coarse
+// displacement `coarse` (A → B, may be empty), coarse to fine: B is first pulled back onto A's frame,
 // B'(x) = B(x + c(x)), DIS registers A with B' (a small residual r, and s for B' → A), and the
 // results are composed into A → B: F(x) = r(x) + c(x + r(x)), and B → A: for z = y + c(y),
 // G(z) = y + s(y) − z. F(p) + G(p + F(p)) = r(p) + s(p + r(p)), so the forward–backward check
@@ -702,7 +712,7 @@ void dense_registration(const cv::Mat& grey_a, const cv::Mat& grey_b, const Coar
   cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
   if (coarse.empty()) {
     dis->calc(grey_a, grey_b, *ab);
-    dis->calc(grey_b, grey_a, *ba);
+    if (ba) dis->calc(grey_b, grey_a, *ba);
     return;
   }
   const cv::Size size = grey_a.size();
@@ -714,14 +724,15 @@ void dense_registration(const cv::Mat& grey_a, const cv::Mat& grey_b, const Coar
   cv::Mat aligned_b, r, s;
   cv::remap(grey_b, aligned_b, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_REPLICATE);
   dis->calc(grey_a, aligned_b, r);  // fresh outputs: DIS starts from zero on the residual
-  dis->calc(aligned_b, grey_a, s);
+  if (ba) dis->calc(aligned_b, grey_a, s);
   const cv::Mat& inverse = pre.inverse;
   ab->create(size, CV_32FC2);
-  ba->create(size, CV_32FC2);
+  if (ba) ba->create(size, CV_32FC2);
   for (int y = 0; y < size.height; ++y) {
     for (int x = 0; x < size.width; ++x) {
       const cv::Vec2f rf = r.at<cv::Vec2f>(y, x);
       ab->at<cv::Vec2f>(y, x) = rf + sample_field(coarse, x + rf[0], y + rf[1]);
+      if (!ba) continue;
       const cv::Vec2f e = inverse.at<cv::Vec2f>(y, x);  // y_pre = z + e(z)
       const cv::Vec2f sf = sample_field(s, x + e[0], y + e[1]);
       ba->at<cv::Vec2f>(y, x) = e + sf;
@@ -848,6 +859,7 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
   // at that coarse level: used directly as anchors they are off by several pixels wherever two
   // silhouettes bend differently, and fold the field.
   cv::Mat flow_ab, flow_ba;
+  const bool flow_check = mirror ? options.mirror_flow_check : options.flow_check;
   if (options.use_flow) {
     CoarseField coarse;
     if (mirror && options.mirror_prealign) {
@@ -864,15 +876,15 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
       CoarseField b = demons_prealignment(poses, grey_a, grey_b, sigma, cv::Mat(), &from_identity);
       coarse = from_sliding < from_identity ? std::move(a) : std::move(b);
     }
-    dense_registration(grey_a, grey_b, CoarseField{}, &flow_ab, &flow_ba);
+    cv::Mat* backward = flow_check ? &flow_ba : nullptr;  // only the check needs it
+    dense_registration(grey_a, grey_b, CoarseField{}, &flow_ab, backward);
     if (!coarse.forward.empty()) {
-      // The pre-aligned registration replaces DIS alone only where it is the better support
-      // for anchors: where more of the character's flow passes the forward–backward check.
+      // The pre-aligned registration replaces DIS alone when it overlays B on A better over
+      // the character.
       cv::Mat pre_ab, pre_ba;
-      dense_registration(grey_a, grey_b, coarse, &pre_ab, &pre_ba);
-      const int plain = consistent_count(flow_ab, flow_ba, inner, options.flow_consistency_px);
-      const int pre = consistent_count(pre_ab, pre_ba, inner, options.flow_consistency_px);
-      if (pre > plain) {
+      dense_registration(grey_a, grey_b, coarse, &pre_ab, backward ? &pre_ba : nullptr);
+      if (flow_overlay_error(grey_a, grey_b, pre_ab, inner) <
+          flow_overlay_error(grey_a, grey_b, flow_ab, inner)) {
         flow_ab = pre_ab;
         flow_ba = pre_ba;
       }
@@ -880,6 +892,10 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
   }
   auto consistent_flow = [&](const Eigen::Vector2d& p) -> std::optional<Eigen::Vector2d> {
     if (flow_ab.empty()) return std::nullopt;
+    if (!flow_check) {
+      const cv::Vec2f f = sample_field(flow_ab, static_cast<float>(p.x()), static_cast<float>(p.y()));
+      return p + Eigen::Vector2d(f[0], f[1]);
+    }
     return consistent_target(flow_ab, flow_ba, p, options.flow_consistency_px);
   };
 

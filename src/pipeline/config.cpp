@@ -147,6 +147,8 @@ template <class V> void fields(V& v, CorrespondOptions& o) {
   v("block_weight", o.block_weight);
   v("use_flow", o.use_flow);
   v("flow_step", o.flow_step);
+  v("flow_check", o.flow_check);
+  v("mirror_flow_check", o.mirror_flow_check);
   v("flow_consistency_px", o.flow_consistency_px);
   v("flow_weight", o.flow_weight);
   v("flow_block_clearance", o.flow_block_clearance);

@@ -136,7 +136,7 @@ TEST(Example, AnimatesToALoopingGifTwiceByteIdentical) {
     EXPECT_TRUE(report["timings_ms"].contains(k)) << k;
   }
   EXPECT_GE(report["timings_ms"]["detail"].get<double>(), 0.0);
-  EXPECT_EQ(report["detail"]["forward"]["grid"][0], 50);
+  EXPECT_EQ(report["detail"]["forward"]["grid"][0], 100);
   EXPECT_EQ(report["quality"]["foldover_fraction"].get<double>(), 0.0);
   EXPECT_EQ(report["fit"]["kernels"], 18);
   EXPECT_TRUE(report["quality"]["foldover_fraction"].is_number());

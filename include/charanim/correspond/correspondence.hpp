@@ -7,8 +7,8 @@
 //   * feature blocks on the silhouette and the region boundaries inside the moving part,
 //     described by Tchebichef moments and matched under their spatial structure; a matched
 //     block's samples are carried to its twin by an orientation-preserving similarity;
-//   * a dense registration of A with B (OpenCV's DIS optical flow), kept where the forward and
-//     backward flows agree, inside the character where contours are sparse; in mirror mode,
+//   * a dense registration of A with B (OpenCV's DIS optical flow) on a grid inside the character
+//     (optionally only where the forward and backward flows agree, `flow_check`); in mirror mode,
 //     coarse to fine: DIS refines a smooth, fold-free pre-alignment (the silhouette's best
 //     sliding, then demons on the luminance), since the displacements between A and its mirror
 //     are often too large for DIS alone;
@@ -41,15 +41,28 @@ struct CorrespondOptions {
   double block_weight = 2.0;          // confidence of block anchors
   bool use_flow = true;               // dense anchors from DIS optical flow
   int flow_step = 8;                  // grid step of flow anchors, pixels
+  // Keep only the flow whose forward and backward estimates agree (within flow_consistency_px):
+  // for a second picture (`flow_check`), where a disagreement is mostly an occlusion and the
+  // flow there is wrong (two-pose mean EPE on ../shared/data/twopose 2.373 px with the check,
+  // 2.489 without); not for mirror poses (`mirror_flow_check`), where features that trade places
+  // under the mirror make DIS forward and backward settle on different matches, each of which
+  // still overlays B on A well, and dropping them leaves those places to the smooth shape field
+  // (mirror-mode median ghosting ratio over ../shared/data 0.797 without the check, 0.920 with
+  // it; `tools/evaluate_animation mirror`).
+  bool flow_check = true;
+  bool mirror_flow_check = false;
   double flow_consistency_px = 1.0;   // forward–backward disagreement allowed, pixels
   double flow_weight = 0.5;           // confidence of flow anchors
   double flow_block_clearance = 1.5;  // no flow anchor within this × block length of a moved block
   // Mirror poses: DIS runs on A against B pre-aligned by a coarse, smooth, fold-free map (the
   // silhouette's best sliding refined by demons on the luminance), and its residual is composed
   // with it. The pre-alignment is dropped when it does not overlay B on A clearly better, and
-  // the composed flows replace DIS alone only when more of the character passes the
-  // forward–backward check.
-  bool mirror_prealign = true;
+  // the composed flow replaces DIS alone only when it overlays B on A better over the character.
+  // Off by default since the flow is no longer filtered by the forward–backward check: DIS alone
+  // then gives the better fields (mirror-mode median ghosting ratio over ../shared/data 0.807
+  // without it, 0.813 with it, both at LOESS bandwidth 1.0), and the demons and a second
+  // registration are saved.
+  bool mirror_prealign = false;
   double prealign_sigma = 0.12;  // smoothing width of that map, × the part's larger side
   double ring_distance = 0.12;   // identity ring distance outside the character, × part size
   double ring_spacing = 12.0;    // arc length between ring samples, pixels

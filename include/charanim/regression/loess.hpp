@@ -2,8 +2,8 @@
 // Detail preserving with locally weighted regression (paper §5.4–5.5, Eq. 9–17).
 //
 // The fitted shape field moves sample points x_i (contour samples and the other anchors' origins
-// in key pose A) to y_i = x_i + F(x_i). On a uniform grid over the moving part (50 × 50
-// vertices by default) each vertex x0 gets a Gaussian-weighted local linear regression of y on x
+// in key pose A) to y_i = x_i + F(x_i). On a uniform grid over the moving part (100 × 100
+// vertices by default; the paper uses 50 × 50) each vertex x0 gets a Gaussian-weighted local linear regression of y on x
 // (Eq. 9: w_i = exp(−‖x_i − x0‖² / 2k²)); its closed form (Eq. 13–17, multivariate) is
 //   ŷ(x0) = μ_y + Σ_yx Σ_xx⁻¹ (x0 − μ_x).
 // Written for the displacement d = y − x, the same estimate reads
@@ -31,7 +31,10 @@
 namespace charanim {
 
 struct LoessOptions {
-  int grid = 50;              // vertices per side of the uniform grid over the region (paper: 50)
+  // Vertices per side of the uniform grid over the region. The paper's 50 smooths away the dense
+  // flow anchors' detail: mirror-mode median ghosting ratio over ../shared/data 0.826 at 50,
+  // 0.797 at 100 (bandwidth 1.5 × spacing), 0.824 at 150 with bandwidth 1.0.
+  int grid = 100;
   double bandwidth = 1.5;     // k of Eq. 9, × the grid spacing
   double cutoff = 3.0;        // samples farther than cutoff · k from a vertex are ignored
   double ridge = 0.05;        // Σ_xx counts as near singular below this eigenvalue, × k²

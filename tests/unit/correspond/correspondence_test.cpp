@@ -185,11 +185,15 @@ TEST(Correspond, MirrorPrealignmentRegistersLargeOrientationPreservingMoves) {
     }
     return errors;
   };
+  // Under the forward–backward check, which keeps only flow DIS is sure of.
   CorrespondOptions plain;
+  plain.mirror_flow_check = true;
   plain.mirror_prealign = false;
+  CorrespondOptions prealigned = plain;
+  prealigned.mirror_prealign = true;
   const std::vector<double> without =
       flow_anchor_errors(correspond(poses, cv::Mat(), cv::Mat(), plain));
-  const Correspondence corr = correspond(poses, cv::Mat(), cv::Mat());
+  const Correspondence corr = correspond(poses, cv::Mat(), cv::Mat(), prealigned);
   std::vector<double> with = flow_anchor_errors(corr);
   // DIS alone keeps next to nothing of the ellipse; coarse to fine, most of it, and right.
   ASSERT_GT(corr.flow_candidates, 100);

@@ -36,7 +36,8 @@ TEST(Loess, ReproducesAnAffineMapExactly) {
   Eigen::Matrix2d m;
   m << 0.12, -0.31, 0.27, -0.08;
   const Eigen::Vector2d e(4.5, -2.25);
-  const Eigen::MatrixX2d x = random_points(3000, 0, 240, 7);
+  // Samples as dense as the grid: about two per grid cell.
+  const Eigen::MatrixX2d x = random_points(12000, 0, 240, 7);
   const Eigen::MatrixX2d d = (x * m.transpose()).rowwise() + e.transpose();
   // The shape field deliberately disagrees (zero), so that only the regression can be right;
   // no pseudo-samples of it.
@@ -79,7 +80,7 @@ TEST(Loess, KeepsAnAffineShapeFieldWhereSamplesAreMissing) {
 
 TEST(Loess, RemovesDistortionBelowTheBandwidth) {
   // A translation plus a ripple much finer than the bandwidth: LOESS returns the translation.
-  const int n = 4000;
+  const int n = 16000;  // about two samples per grid cell
   const Eigen::MatrixX2d x = random_points(n, 0, 300, 11);
   Eigen::MatrixX2d d(n, 2);
   for (int i = 0; i < n; ++i)
