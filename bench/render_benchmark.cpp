@@ -3,7 +3,7 @@
 // The picture is a real one: a composite of ../shared/data/composites with its true mask,
 // scaled to cover 1920×1080; key pose B is its mirror; the fields are smooth (a bend that moves
 // the character's box by up to 24 px), as the fit would give. Report: render ÷ floor, printed
-// as the counter `ratio_to_floor` of BM_RenderFrame.
+// as the counter `ratio_to_floor` of BM_RenderFrame (the two timed alternately, frame by frame).
 
 #include <benchmark/benchmark.h>
 
@@ -79,44 +79,65 @@ const Scene& scene() {
   return s;
 }
 
-double floor_ms = 0;  // per frame, from BM_RenderFloor (run first)
-
-void BM_RenderFloor(benchmark::State& state) {
-  const Scene& s = scene();
-  cv::Mat map(s.d_ab.size(), CV_32FC2);
-  for (int y = 0; y < map.rows; ++y)
-    for (int x = 0; x < map.cols; ++x) map.at<cv::Vec2f>(y, x) = cv::Vec2f(x, y) + s.d_ab.at<cv::Vec2f>(y, x) * 0.5f;
-  cv::Mat m1, m2;
-  cv::convertMaps(map, cv::noArray(), m1, m2, CV_16SC2);
-  cv::Mat a, b, out;
-  const auto start = std::chrono::steady_clock::now();
-  for (auto _ : state) {
+// The render floor of METRICS.md for one frame at time t: two cv::remap with fixed-point maps
+// over the whole frame and cv::addWeighted.
+struct Floor {
+  cv::Mat m1, m2, a, b, out;
+  explicit Floor(const Scene& s) {
+    cv::Mat map(s.d_ab.size(), CV_32FC2);
+    for (int y = 0; y < map.rows; ++y)
+      for (int x = 0; x < map.cols; ++x)
+        map.at<cv::Vec2f>(y, x) = cv::Vec2f(x, y) + s.d_ab.at<cv::Vec2f>(y, x) * 0.5f;
+    cv::convertMaps(map, cv::noArray(), m1, m2, CV_16SC2);
+  }
+  void run(const Scene& s) {
     cv::remap(s.poses.a.bgr, a, m1, m2, cv::INTER_LINEAR);
     cv::remap(s.poses.b.bgr, b, m1, m2, cv::INTER_LINEAR);
     cv::addWeighted(a, 0.5, b, 0.5, 0, out);
     benchmark::DoNotOptimize(out.data);
   }
-  floor_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() /
-             static_cast<double>(state.iterations());
+};
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+void BM_RenderFloor(benchmark::State& state) {
+  const Scene& s = scene();
+  Floor floor(s);
+  for (auto _ : state) floor.run(s);
   state.counters["real_picture"] = s.real;
 }
 BENCHMARK(BM_RenderFloor)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 
+// Each iteration times one floor frame and then one rendered frame, back to back, so that the
+// ratio compares the two under the same machine load (a floor measured seconds earlier on a
+// shared 2-core machine drifts by ±15 %). The benchmark's own time is the rendered frame's.
 void BM_RenderFrame(benchmark::State& state) {
   const Scene& s = scene();
+  Floor floor(s);
   const charanim::FrameRenderer renderer(s.poses, s.d_ab, s.d_ba, s.plate);
-  const auto start = std::chrono::steady_clock::now();
-  double t = 0.05;
+  double t = 0.05, floor_ms = 0, frame_ms = 0;
+  cv::Mat frame, previous;  // as the animate loop does: two frame buffers, swapped
   for (auto _ : state) {
-    cv::Mat frame = renderer.render(t, t);
+    Clock::time_point start = Clock::now();
+    floor.run(s);
+    floor_ms += ms_since(start);
+    start = Clock::now();
+    renderer.render_into(t, t, frame);
     benchmark::DoNotOptimize(frame.data);
+    std::swap(frame, previous);
+    const double ms = ms_since(start);
+    frame_ms += ms;
+    state.SetIterationTime(ms / 1000);
     t = t > 0.9 ? 0.05 : t + 0.1;  // a different in-between frame each time
   }
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count() /
-                    static_cast<double>(state.iterations());
-  if (floor_ms > 0) state.counters["ratio_to_floor"] = ms / floor_ms;
+  const auto n = static_cast<double>(state.iterations());
+  state.counters["floor_ms"] = floor_ms / n;
+  state.counters["ratio_to_floor"] = frame_ms / floor_ms;
 }
-BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_RenderFrame)->Unit(benchmark::kMillisecond)->UseManualTime()->MinTime(2.0);
 
 }  // namespace
 

@@ -211,18 +211,18 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
   }
   double render_ms = 0, encode_ms = 0;
   std::vector<double> differences;
-  cv::Mat previous;
+  cv::Mat frame, previous;  // two buffers, swapped: no allocation per frame
   {
     ProgressStage stage(progress, "render", static_cast<int>(times.size()));
     Stopwatch frame_clock;
     for (std::size_t i = 0; i < times.size(); ++i) {
       const double t = times[i];
-      cv::Mat frame = renderer.render(t, t);
+      renderer.render_into(t, t, frame);
       render_ms += frame_clock.lap_ms();
       writer->push(frame);
       encode_ms += frame_clock.lap_ms();
-      if (!previous.empty()) differences.push_back(mean_abs_difference(previous, frame));
-      previous = std::move(frame);
+      if (i > 0) differences.push_back(mean_abs_difference(previous, frame));
+      std::swap(frame, previous);
       frame_clock.lap_ms();
       stage.step(static_cast<int>(i + 1));
     }

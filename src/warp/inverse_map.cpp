@@ -15,23 +15,25 @@ cv::Mat inverse_warp_map(const cv::Mat& displacement, double t, const InverseMap
                           cv::Rect(0, 0, displacement.cols, displacement.rows));
 }
 
-cv::Mat inverse_warp_map(const cv::Mat& displacement, double t, const InverseMapOptions& options,
-                         const cv::Rect& roi, WarpScratch* scratch) {
-  WarpScratch local;
-  WarpScratch& s = scratch ? *scratch : local;
+namespace {
+
+// The inverse on the lattice: point (i, j), i = 0 … gw − 1, sits at the centre of output cell
+// i − 1 of `roi`, q = roi.x + (i − 1)·step + (step − 1)/2. One extra point on each side keeps the
+// upsampling's border outside the roi. Writes lattice (gh × gw, CV_32FC2).
+void solve_lattice(const cv::Mat& displacement, double t, const InverseMapOptions& options,
+                   const cv::Rect& roi, cv::Mat& lattice) {
   CHARANIM_ASSERT(displacement.type() == CV_32FC2 && options.lattice_step >= 1);
   CHARANIM_ASSERT(roi.area() > 0);
   const int step = options.lattice_step;
-  // Lattice point i (i = 0 … gw − 1) sits at the centre of output cell i − 1 of `roi`:
-  // q = roi.x + (i − 1)·step + (step − 1)/2. One extra point on each side keeps cv::resize's
-  // border clamping outside the roi.
   const int gw = (roi.width + step - 1) / step + 2;
   const int gh = (roi.height + step - 1) / step + 2;
   const float tf = static_cast<float>(t);
   const float half = (step - 1) / 2.0f;
   const float tol2 = static_cast<float>(options.tolerance_px * options.tolerance_px);
-  s.lattice.create(gh, gw, CV_32FC2);
-  cv::Mat& lattice = s.lattice;
+  lattice.create(gh, gw, CV_32FC2);
+  // Each point starts from the row's previous solutions extrapolated linearly (the inverse map is
+  // smooth, so the start is within a fraction of a pixel), the row's first points from the first
+  // iterate q − t·D(q). Same fixed point, several iterations fewer than a cold start.
   cv::parallel_for_(cv::Range(0, gh), [&](const cv::Range& rows) {
     for (int j = rows.start; j < rows.end; ++j) {
       cv::Vec2f* out = lattice.ptr<cv::Vec2f>(j);
@@ -39,6 +41,13 @@ cv::Mat inverse_warp_map(const cv::Mat& displacement, double t, const InverseMap
       for (int i = 0; i < gw; ++i) {
         const float qx = static_cast<float>(roi.x + (i - 1) * step) + half;
         float x = qx, y = qy;
+        if (i >= 2) {
+          x = 2 * out[i - 1][0] - out[i - 2][0];
+          y = 2 * out[i - 1][1] - out[i - 2][1];
+        } else if (i == 1) {
+          x = out[0][0] + static_cast<float>(step);
+          y = out[0][1];
+        }
         for (int k = 0; k < options.iterations; ++k) {
           const cv::Vec2f d = sample_field(displacement, x, y);
           const float nx = qx - tf * d[0], ny = qy - tf * d[1];
@@ -51,10 +60,22 @@ cv::Mat inverse_warp_map(const cv::Mat& displacement, double t, const InverseMap
       }
     }
   });
+}
+
+}  // namespace
+
+cv::Mat inverse_warp_map(const cv::Mat& displacement, double t, const InverseMapOptions& options,
+                         const cv::Rect& roi, WarpScratch* scratch) {
+  WarpScratch local;
+  WarpScratch& s = scratch ? *scratch : local;
+  solve_lattice(displacement, t, options, roi, s.lattice);
+  const int step = options.lattice_step;
+  const cv::Mat& lattice = s.lattice;
   if (step == 1) return lattice(cv::Rect(1, 1, roi.width, roi.height)).clone();
   // Resizing by `step` maps output pixel X to lattice coordinate (X + ½)/step − ½: the lattice
   // at cell centres makes that exact bilinear interpolation.
-  cv::resize(lattice, s.full, cv::Size(gw * step, gh * step), 0, 0, cv::INTER_LINEAR);
+  cv::resize(lattice, s.full, cv::Size(lattice.cols * step, lattice.rows * step), 0, 0,
+             cv::INTER_LINEAR);
   const cv::Mat map = s.full(cv::Rect(step, step, roi.width, roi.height));
   return scratch ? map : map.clone();
 }

@@ -30,6 +30,10 @@ class FrameRenderer {
   // alpha over a plate with alpha. Reuses the renderer's buffers: one call at a time.
   cv::Mat render(double t, double w) const;
 
+  // The same into `out`, reusing its buffer when it is a frame of this size that no other Mat
+  // shares (a frame loop that keeps two buffers and swaps them allocates nothing per frame).
+  void render_into(double t, double w, cv::Mat& out) const;
+
   // Composites blended layers over the plate.
   cv::Mat composite(const WarpedLayers& layers, double w) const;
 

@@ -1,6 +1,8 @@
 #include "charanim/render/frame_renderer.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -64,6 +66,66 @@ TEST(FrameRenderer, EndFramesAreTheKeyPosesOverThePlate) {
   for (int c = 0; c < 3; ++c) EXPECT_EQ(p[c], a[c]);
   // Far from both discs the frame is the plate.
   EXPECT_EQ(first.at<cv::Vec4b>(230, 310), cv::Vec4b(0, 0, 0, 255));
+}
+
+TEST(FrameRenderer, OpaqueCompositeIsTheFixedPointOverFormulaAtEveryPixel) {
+  // The blend over an opaque plate runs 16 pixels at a time and the rest of a row one by one;
+  // both must give, at every pixel, colour = (wa·A + wb·B + 128) >> 8 (premultiplied) plus
+  // ⌊(plate·(255 − alpha) + 127) / 255⌋. A width of 37 exercises both paths on every row.
+  const cv::Size size(37, 9);
+  cv::Mat la(size, CV_8UC4), lb(size, CV_8UC4), plate(size, CV_8UC3);
+  cv::randu(la, 0, 256);
+  cv::randu(lb, 0, 256);
+  cv::randu(plate, 0, 256);
+  for (cv::Mat* layer : {&la, &lb})  // premultiplied: colour ≤ alpha
+    layer->forEach<cv::Vec4b>([](cv::Vec4b& p, const int*) {
+      for (int c = 0; c < 3; ++c) p[c] = std::min(p[c], p[3]);
+    });
+  la.at<cv::Vec4b>(0, 0) = cv::Vec4b(255, 255, 255, 255);  // the extremes
+  lb.at<cv::Vec4b>(0, 0) = cv::Vec4b(255, 255, 255, 255);
+  la.at<cv::Vec4b>(0, 1) = cv::Vec4b(0, 0, 0, 0);
+  lb.at<cv::Vec4b>(0, 1) = cv::Vec4b(0, 0, 0, 0);
+  plate.at<cv::Vec3b>(0, 1) = cv::Vec3b(255, 255, 255);
+  KeyPoses poses;
+  poses.a = {plate, cv::Mat(size, CV_8UC1, cv::Scalar(255))};
+  poses.b = poses.a;
+  const cv::Mat zero(size, CV_32FC2, cv::Scalar::all(0));
+  const FrameRenderer renderer(poses, zero, zero, plate);
+  for (double w : {0.0, 0.3, 0.5, 1.0}) {
+    const cv::Mat out = renderer.composite({la, lb}, w);
+    const int wb = static_cast<int>(std::lround(w * 256)), wa = 256 - wb;
+    for (int y = 0; y < size.height; ++y)
+      for (int x = 0; x < size.width; ++x) {
+        const cv::Vec4b a = la.at<cv::Vec4b>(y, x), b = lb.at<cv::Vec4b>(y, x);
+        const cv::Vec3b g = plate.at<cv::Vec3b>(y, x);
+        const int keep = 255 - ((wa * a[3] + wb * b[3] + 128) >> 8);
+        for (int c = 0; c < 3; ++c) {
+          const int expected = std::min(255, ((wa * a[c] + wb * b[c] + 128) >> 8) + (g[c] * keep + 127) / 255);
+          ASSERT_EQ(out.at<cv::Vec4b>(y, x)[c], expected) << "w " << w << " at " << x << "," << y << " channel " << c;
+        }
+        ASSERT_EQ(out.at<cv::Vec4b>(y, x)[3], 255);
+      }
+  }
+}
+
+TEST(FrameRenderer, RenderIntoReusesItsBufferAndGivesTheSameFrames) {
+  const Scene s = scene();
+  const cv::Mat plate(s.poses.a.bgr.size(), CV_8UC3, cv::Scalar(30, 160, 90));
+  const FrameRenderer renderer(s.poses, s.d_ab, s.d_ba, plate);
+  cv::Mat frame;
+  renderer.render_into(0.2, 0.2, frame);
+  const std::uint8_t* buffer = frame.data;
+  for (double t : {0.9, 0.5, 0.0, 1.0}) {  // the rest of the frame is rewritten every time
+    renderer.render_into(t, t, frame);
+    EXPECT_EQ(frame.data, buffer);
+    EXPECT_EQ(cv::norm(frame, renderer.render(t, t), cv::NORM_INF), 0) << "t = " << t;
+  }
+  // A buffer another Mat still shares is left alone: the frame gets a buffer of its own.
+  const cv::Mat kept = frame;
+  const cv::Mat before = kept.clone();
+  renderer.render_into(0.4, 0.4, frame);
+  EXPECT_NE(frame.data, kept.data);
+  EXPECT_EQ(cv::norm(kept, before, cv::NORM_INF), 0);
 }
 
 }  // namespace
