@@ -28,7 +28,7 @@ target_include_directories(charanim PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(charanim
   PUBLIC opencv_core opencv_imgproc Eigen3::Eigen
-  PRIVATE opencv_imgcodecs opencv_photo opencv_video opencv_objdetect opencv_saliency opencv_ximgproc Ceres::ceres nlohmann_json::nlohmann_json
+  PRIVATE opencv_imgcodecs opencv_photo opencv_video opencv_objdetect opencv_saliency opencv_ximgproc opencv_xphoto Ceres::ceres nlohmann_json::nlohmann_json
           GIF::GIF ZLIB::ZLIB charanim_imagequant charanim_webp)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(charanim PRIVATE -Wall -Wextra -Wpedantic)

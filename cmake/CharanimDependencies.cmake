@@ -1,5 +1,5 @@
 # Every dependency comes from a Debian package (scripts/setup.sh installs them).
-find_package(OpenCV 4.5 REQUIRED COMPONENTS core imgproc imgcodecs photo video objdetect saliency ximgproc)
+find_package(OpenCV 4.5 REQUIRED COMPONENTS core imgproc imgcodecs photo video objdetect saliency ximgproc xphoto)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres 2.0 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)

@@ -196,9 +196,10 @@ CLI::App* setup_animate(CLI::App& app, AnimateCli& cli) {
       ->group(kIo);
 
   cmd->add_option("--background", cli.options.background.plate,
-                  "Plate behind the character: inpaint (the picture with the character filled "
-                  "in), keep (the picture as it is), transparent (alpha in WebP/PNG/GIF), "
-                  "#rrggbb, or a picture's path")
+                  "Plate behind the character: inpaint (the picture with the character's area "
+                  "filled with patches of its surroundings; config background.fill = telea for "
+                  "a fast diffusion fill), keep (the picture as it is), transparent (alpha in "
+                  "WebP/PNG/GIF), #rrggbb, or a picture's path")
       ->capture_default_str()
       ->group(kRender);
 

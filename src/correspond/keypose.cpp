@@ -18,19 +18,17 @@ cv::Mat mirrored_in_box(const cv::Mat& src, const cv::Rect& box) {
 }
 
 // The part layer (A's pixels weighted by the part mask) mirrored inside the box and laid over
-// the rest of the character (A's pixels weighted by 1 − mask): "over" with straight alpha.
+// the whole of A: "over" with straight alpha. Under the mirrored part lies A itself, so where
+// the mirror does not cover what the part covered (hair that falls on one side only, a face
+// not centred on its axis) B shows A's own pixels, never a hole down to the background plate.
 void mirror_part_over_rest(const cv::Mat& bgr, const cv::Mat& alpha, const cv::Mat& mask,
                            const cv::Rect& box, cv::Mat* out_bgr, cv::Mat* out_alpha) {
-  cv::Mat part_alpha(alpha.size(), CV_8UC1), rest_alpha(alpha.size(), CV_8UC1);
+  cv::Mat part_alpha(alpha.size(), CV_8UC1);
   for (int y = 0; y < alpha.rows; ++y) {
     const std::uint8_t* a = alpha.ptr<std::uint8_t>(y);
     const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
     std::uint8_t* p = part_alpha.ptr<std::uint8_t>(y);
-    std::uint8_t* r = rest_alpha.ptr<std::uint8_t>(y);
-    for (int x = 0; x < alpha.cols; ++x) {
-      p[x] = static_cast<std::uint8_t>((a[x] * m[x] + 127) / 255);
-      r[x] = static_cast<std::uint8_t>((a[x] * (255 - m[x]) + 127) / 255);
-    }
+    for (int x = 0; x < alpha.cols; ++x) p[x] = static_cast<std::uint8_t>((a[x] * m[x] + 127) / 255);
   }
   const cv::Mat top_bgr = mirrored_in_box(bgr, box);
   const cv::Mat top_alpha = mirrored_in_box(part_alpha, box);
@@ -40,7 +38,7 @@ void mirror_part_over_rest(const cv::Mat& bgr, const cv::Mat& alpha, const cv::M
     const cv::Vec3b* tc = top_bgr.ptr<cv::Vec3b>(y);
     const cv::Vec3b* rc = bgr.ptr<cv::Vec3b>(y);
     const std::uint8_t* ta = top_alpha.ptr<std::uint8_t>(y);
-    const std::uint8_t* ra = rest_alpha.ptr<std::uint8_t>(y);
+    const std::uint8_t* ra = alpha.ptr<std::uint8_t>(y);
     cv::Vec3b* oc = out_bgr->ptr<cv::Vec3b>(y);
     std::uint8_t* oa = out_alpha->ptr<std::uint8_t>(y);
     for (int x = 0; x < alpha.cols; ++x) {

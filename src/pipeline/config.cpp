@@ -219,7 +219,9 @@ template <class V> void fields(V& v, InverseMapOptions& o) {
 
 template <class V> void fields(V& v, BackgroundOptions& o) {
   v("plate", o.plate);
+  v("fill", o.fill);
   v("working_size", o.working_size);
+  v("exemplar_size", o.exemplar_size);
   v("hole_grow", o.hole_grow);
   v("inpaint_radius", o.inpaint_radius);
 }

@@ -5,6 +5,7 @@
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/photo.hpp>
+#include <opencv2/xphoto/inpainting.hpp>
 
 #include "charanim/core/error.hpp"
 #include "charanim/core/options.hpp"
@@ -20,7 +21,11 @@ std::optional<std::string> BackgroundOptions::validate() const {
       return std::string(e.what());
     }
   }
+  if (fill != "exemplar" && fill != "telea") {
+    return "background fill must be exemplar or telea, not \"" + fill + "\"";
+  }
   return first_problem({check_range("background working_size", working_size, 16, 1 << 16),
+                        check_range("background exemplar_size", exemplar_size, 16, 4096),
                         check_range("background hole_grow", hole_grow, 0.0, 0.5),
                         check_range("background inpaint_radius", inpaint_radius, 0.5, 100.0)});
 }
@@ -86,12 +91,24 @@ cv::Mat inpaint_background(const cv::Mat& bgr, const cv::Mat& alpha, const Backg
   cv::Mat hole;
   cv::dilate(alpha > 0, hole, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * grow + 1, 2 * grow + 1}));
 
-  const double scale = std::min(1.0, static_cast<double>(o.working_size) / long_side);
+  const bool exemplar = o.fill == "exemplar";
+  const double scale =
+      std::min(1.0, static_cast<double>(exemplar ? o.exemplar_size : o.working_size) / long_side);
   cv::Mat small, small_hole, filled;
   cv::resize(bgr, small, cv::Size(), scale, scale, cv::INTER_AREA);
   cv::resize(hole, small_hole, small.size(), 0, 0, cv::INTER_NEAREST);
   cv::dilate(small_hole, small_hole, cv::Mat());
-  cv::inpaint(small, small_hole, filled, o.inpaint_radius, cv::INPAINT_TELEA);
+  const auto holes = static_cast<std::size_t>(cv::countNonZero(small_hole));
+  if (exemplar && holes > 0 && holes < small_hole.total()) {  // else nothing to copy patches from
+    // Shift-map inpainting (He & Sun, "Statistics of patch offsets for image completion",
+    // ECCV 2012) in CIE Lab, as xphoto expects for colour; its mask marks the pixels to keep.
+    cv::Mat lab, lab_filled;
+    cv::cvtColor(small, lab, cv::COLOR_BGR2Lab);
+    cv::xphoto::inpaint(lab, small_hole == 0, lab_filled, cv::xphoto::INPAINT_SHIFTMAP);
+    cv::cvtColor(lab_filled, filled, cv::COLOR_Lab2BGR);
+  } else {
+    cv::inpaint(small, small_hole, filled, o.inpaint_radius, cv::INPAINT_TELEA);
+  }
   cv::Mat up;
   cv::resize(filled, up, bgr.size(), 0, 0, cv::INTER_CUBIC);
 

@@ -28,10 +28,10 @@ struct KeyPoses {
 };
 
 // B = A with the part mirrored about its axis of symmetry (the centre line of
-// symmetric_mirror_box(), which becomes the returned part's box), x ↦ 2·axis − x: the part's layer (A weighted by the part's soft mask)
-// is mirrored and laid over the rest of the character (A weighted by 1 − mask). Where the
-// mirrored part does not cover what the part covered, B is transparent. For the whole character
-// B is the plain mirror inside the box.
+// symmetric_mirror_box(), which becomes the returned part's box), x ↦ 2·axis − x: the part's
+// layer (A weighted by the part's soft mask) is mirrored and laid over A. Where the mirrored
+// part does not cover what the part covered, B keeps A's own pixels (B's coverage is never less
+// than A's). For the whole character B is the plain mirror inside the box.
 KeyPoses make_mirror_poses(const Image& image, const Matte& matte, const MovingPart& part);
 
 // A from the first picture and its matte, B from the second picture and its matte (same size).

@@ -99,6 +99,31 @@ TEST(MirrorPoses, RectPartLeavesTheRestUnchanged) {
   EXPECT_EQ(cv::norm(poses.b.alpha(bottom), c.mask(bottom), cv::NORM_INF), 0);
 }
 
+TEST(MirrorPoses, APartMirrorLeavesNoHoleWhereThePartWas) {
+  // A lopsided head: a disc with a bump on its right. Mirrored, the bump goes to the left and the
+  // right side is no longer covered by the part; B keeps A's own pixels there, no hole.
+  const cv::Size size(200, 200);
+  cv::Mat bgr(size, CV_8UC3, cv::Scalar(40, 120, 200)), mask = cv::Mat::zeros(size, CV_8UC1);
+  cv::randu(bgr, 0, 255);
+  cv::circle(mask, {100, 70}, 40, 255, cv::FILLED);
+  cv::circle(mask, {140, 60}, 15, 255, cv::FILLED);      // the bump (hair on one side)
+  cv::rectangle(mask, {70, 105}, {130, 190}, 255, cv::FILLED);  // the body
+  const Matte m = matte_of(mask);
+  PartOptions top;
+  top.mode = PartMode::rect;
+  top.rect = cv::Rect(50, 20, 110, 80);
+  const MovingPart part = choose_moving_part(Image{bgr, cv::Mat()}, m, top);
+  const KeyPoses poses = make_mirror_poses(Image{bgr, cv::Mat()}, m, part);
+  cv::Mat less;
+  cv::compare(poses.b.alpha, m.alpha, less, cv::CMP_LT);
+  EXPECT_EQ(cv::countNonZero(less), 0) << "B covers at least what A covers";
+  // The bump's far side (x 150–154), outside the mirrored part: A's pixels as they are.
+  const int axis2 = 2 * poses.part.box.x + poses.part.box.width - 1;  // 2·axis
+  ASSERT_EQ(m.alpha.at<std::uint8_t>(60, axis2 - 152), 0) << "nothing mirrors onto x = 152";
+  EXPECT_EQ(poses.b.alpha.at<std::uint8_t>(60, 152), 255);
+  EXPECT_EQ(poses.b.bgr.at<cv::Vec3b>(60, 152), bgr.at<cv::Vec3b>(60, 152));
+}
+
 TEST(Correspond, MirrorAnchorsDoNotCrossAndTheRingStaysStill) {
   const test::SyntheticCharacter c = test::make_synthetic_character();
   const Matte m = matte_of(c.mask);

@@ -1,1 +1,1 @@
-target_sources(charanim_tests PRIVATE frame_renderer_test.cpp quality_test.cpp)
+target_sources(charanim_tests PRIVATE background_test.cpp frame_renderer_test.cpp quality_test.cpp)
