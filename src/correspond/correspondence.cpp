@@ -689,11 +689,8 @@ double flow_overlay_error(const cv::Mat& grey_a, const cv::Mat& grey_b, const cv
     for (int x = 0; x < where.cols; x += 4) {
       if (!where.at<std::uint8_t>(y, x)) continue;
       const cv::Vec2f f = ab.at<cv::Vec2f>(y, x);
-      const float qx = std::clamp(x + f[0], 0.f, grey_b.cols - 1.f);
-      const float qy = std::clamp(y + f[1], 0.f, grey_b.rows - 1.f);
-      cv::Mat v;
-      cv::getRectSubPix(grey_b, {1, 1}, {qx, qy}, v, CV_32F);
-      sum += std::abs(grey_a.at<std::uint8_t>(y, x) - v.at<float>(0, 0));
+      const float v = sample_grey(grey_b, static_cast<float>(x) + f[0], static_cast<float>(y) + f[1]);
+      sum += std::abs(grey_a.at<std::uint8_t>(y, x) - v);
       ++n;
     }
   }
@@ -701,11 +698,11 @@ double flow_overlay_error(const cv::Mat& grey_a, const cv::Mat& grey_b, const cv
 }
 
 // Dense registration A → B and (when `ba` is given) B → A by DIS (preset MEDIUM). With a coarse
-// displacement `coarse` (A → B, may be empty), coarse to fine: B is first pulled back onto A's frame,
-// B'(x) = B(x + c(x)), DIS registers A with B' (a small residual r, and s for B' → A), and the
-// results are composed into A → B: F(x) = r(x) + c(x + r(x)), and B → A: for z = y + c(y),
-// G(z) = y + s(y) − z. F(p) + G(p + F(p)) = r(p) + s(p + r(p)), so the forward–backward check
-// on the composed flows is the one on the residuals.
+// displacement `coarse` (A → B, may be empty), coarse to fine: B is first pulled back onto A's
+// frame, B'(x) = B(x + c(x)), DIS registers A with B' (a small residual r, and s for B' → A),
+// and the results are composed into A → B: F(x) = r(x) + c(x + r(x)), and B → A: for
+// z = y + c(y), G(z) = y + s(y) − z. F(p) + G(p + F(p)) = r(p) + s(p + r(p)), so the
+// forward–backward check on the composed flows is the one on the residuals.
 void dense_registration(const cv::Mat& grey_a, const cv::Mat& grey_b, const CoarseField& pre,
                         cv::Mat* ab, cv::Mat* ba) {
   const cv::Mat& coarse = pre.forward;

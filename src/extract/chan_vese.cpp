@@ -60,9 +60,10 @@ inline float sq_dist(const cv::Vec3f& a, const cv::Vec3f& b) {
 }
 
 // One pass over φ gives the H_ε-weighted mean colours inside / outside (c1, c2, CV Eq. 6) and
-// the energy F(c1, c2, φ) of the header (CV Eq. 9, the H_ε form of Eq. 3) at those means. Every term is summed over the domain
-// only: a split of one phase is a problem on that phase's pixels, and φ outside it takes no
-// part. The data terms use Σ h |u − c|² = Σ h |u|² − 2 c·Σ h u + |c|² Σ h.
+// the energy F(c1, c2, φ) of the header (CV Eq. 9, the H_ε form of Eq. 3) at those means.
+// Every term is summed over the domain only: a split of one phase is a problem on that phase's
+// pixels, and φ outside it takes no part. The data terms use
+// Σ h |u − c|² = Σ h |u|² − 2 c·Σ h u + |c|² Σ h.
 struct Measure {
   cv::Vec3f c1, c2;
   double energy = 0;

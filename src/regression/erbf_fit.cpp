@@ -139,7 +139,8 @@ struct Greedy {
   std::vector<double> held_out_rms;  // after 0, 1, … kernels (when a hold-out is given)
 };
 
-// IRLS weight ρ'(s) of the robust loss at squared residual s (iteratively reweighted linear solves).
+// IRLS weight ρ'(s) of the robust loss at squared residual s (iteratively reweighted linear
+// solves).
 double loss_weight(const ErbfOptions& options, double scale, double s) {
   const double a = options.loss_scale / scale;
   switch (options.loss) {

@@ -84,43 +84,79 @@ cv::Mat make_background_plate(const cv::Mat& bgr, const cv::Mat& alpha,
   return {};
 }
 
-cv::Mat inpaint_background(const cv::Mat& bgr, const cv::Mat& alpha, const BackgroundOptions& o) {
-  CHARANIM_ASSERT(bgr.type() == CV_8UC3 && alpha.type() == CV_8UC1 && alpha.size() == bgr.size());
-  const int long_side = std::max(bgr.cols, bgr.rows);
-  const int grow = std::max(1, static_cast<int>(std::lround(o.hole_grow * long_side)));
-  cv::Mat hole;
-  cv::dilate(alpha > 0, hole, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * grow + 1, 2 * grow + 1}));
+namespace {
 
-  const bool exemplar = o.fill == "exemplar";
-  const double scale =
-      std::min(1.0, static_cast<double>(exemplar ? o.exemplar_size : o.working_size) / long_side);
+// `bgr` with the non-zero pixels of `hole` filled at `size` px long side (at most the picture's),
+// by Telea's diffusion or, with `exemplar`, by shift-map inpainting (He & Sun, "Statistics of
+// patch offsets for image completion", ECCV 2012; in CIE Lab, as xphoto expects for colour),
+// then brought back to the picture's size.
+cv::Mat filled_at(const cv::Mat& bgr, const cv::Mat& hole, int size, bool exemplar,
+                  double inpaint_radius) {
+  const double scale = std::min(1.0, static_cast<double>(size) / std::max(bgr.cols, bgr.rows));
   cv::Mat small, small_hole, filled;
   cv::resize(bgr, small, cv::Size(), scale, scale, cv::INTER_AREA);
   cv::resize(hole, small_hole, small.size(), 0, 0, cv::INTER_NEAREST);
   cv::dilate(small_hole, small_hole, cv::Mat());
   const auto holes = static_cast<std::size_t>(cv::countNonZero(small_hole));
   if (exemplar && holes > 0 && holes < small_hole.total()) {  // else nothing to copy patches from
-    // Shift-map inpainting (He & Sun, "Statistics of patch offsets for image completion",
-    // ECCV 2012) in CIE Lab, as xphoto expects for colour; its mask marks the pixels to keep.
     cv::Mat lab, lab_filled;
     cv::cvtColor(small, lab, cv::COLOR_BGR2Lab);
     cv::xphoto::inpaint(lab, small_hole == 0, lab_filled, cv::xphoto::INPAINT_SHIFTMAP);
     cv::cvtColor(lab_filled, filled, cv::COLOR_Lab2BGR);
   } else {
-    cv::inpaint(small, small_hole, filled, o.inpaint_radius, cv::INPAINT_TELEA);
+    cv::inpaint(small, small_hole, filled, inpaint_radius, cv::INPAINT_TELEA);
   }
   cv::Mat up;
   cv::resize(filled, up, bgr.size(), 0, 0, cv::INTER_CUBIC);
+  return up;
+}
+
+}  // namespace
+
+cv::Mat inpaint_background(const cv::Mat& bgr, const cv::Mat& alpha, const BackgroundOptions& o) {
+  CHARANIM_ASSERT(bgr.type() == CV_8UC3 && alpha.type() == CV_8UC1 && alpha.size() == bgr.size());
+  const int long_side = std::max(bgr.cols, bgr.rows);
+  const int grow = std::max(1, static_cast<int>(std::lround(o.hole_grow * long_side)));
+  cv::Mat hole;
+  cv::dilate(alpha > 0, hole, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * grow + 1, 2 * grow + 1}));
+  const int k = 2 * grow + 1;
+
+  // The diffusion fill everywhere in the hole: along the character's edge (its soft band, the
+  // ring around it) it continues the colours next to it, and that band shows in every frame,
+  // the first one too. The exemplar fill only where the character is opaque, away from its
+  // edge: hidden until the character moves off it, and then texture (rock, grass, hair) rather
+  // than a smooth smear; patches copied from elsewhere would stand out as a seam in the band.
+  cv::Mat fill = filled_at(bgr, hole, o.working_size, false, o.inpaint_radius);
+  cv::Mat core_weight;  // 0 … 1: how much of the exemplar fill
+  if (o.fill == "exemplar") {
+    cv::Mat core;
+    cv::erode(alpha == 255, core, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
+    if (cv::countNonZero(core) > 0) {
+      const cv::Mat patches = filled_at(bgr, hole, o.exemplar_size, true, o.inpaint_radius);
+      core.convertTo(core_weight, CV_32F, 1.0 / 255.0);
+      cv::GaussianBlur(core_weight, core_weight, cv::Size(k, k), 0);
+      core_weight.setTo(0, alpha != 255);
+      for (int y = 0; y < bgr.rows; ++y) {
+        const float* w = core_weight.ptr<float>(y);
+        const cv::Vec3b* p = patches.ptr<cv::Vec3b>(y);
+        cv::Vec3b* f = fill.ptr<cv::Vec3b>(y);
+        for (int x = 0; x < bgr.cols; ++x) {
+          if (w[x] <= 0) continue;
+          for (int c = 0; c < 3; ++c)
+            f[x][c] = cv::saturate_cast<std::uint8_t>(f[x][c] * (1 - w[x]) + p[x][c] * w[x]);
+        }
+      }
+    }
+  }
 
   // Feather the seam: blend the filled plate in over a soft version of the hole.
   cv::Mat soft;
   hole.convertTo(soft, CV_32F, 1.0 / 255.0);
-  const int k = 2 * grow + 1;
   cv::GaussianBlur(soft, soft, cv::Size(k, k), 0);
   cv::Mat plate(bgr.size(), CV_8UC3);
   for (int y = 0; y < bgr.rows; ++y) {
     const cv::Vec3b* s = bgr.ptr<cv::Vec3b>(y);
-    const cv::Vec3b* f = up.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* f = fill.ptr<cv::Vec3b>(y);
     const float* w = soft.ptr<float>(y);
     const std::uint8_t* a = alpha.ptr<std::uint8_t>(y);
     cv::Vec3b* out = plate.ptr<cv::Vec3b>(y);

@@ -6,7 +6,8 @@
 //   appearance: descriptor distance (in mirror mode the smaller of the direct distance and the
 //               distance to the mirrored B patch, so that a feature can find its mirrored twin),
 //   structure:  how much the pairwise offsets between matched blocks change from A to B: the
-//               mean over matched pairs (i, k) of min(1, ‖(b_l − b_j) − (a_k − a_i)‖ / max(‖a_k − a_i‖, 1 px)),
+//               mean over matched pairs (i, k) of
+//               min(1, ‖(b_l − b_j) − (a_k − a_i)‖ / max(‖a_k − a_i‖, 1 px)),
 //   path:       the length of each block's move (short paths are preferred),
 //   crossing:   a large penalty for two matched blocks whose straight paths cross,
 //   orientation: the fraction of triangles of matched blocks whose orientation flips from A to

@@ -13,8 +13,9 @@
 //     w_bg = 1 − exp(−BndCon² / 2σ_b²). Background = the phase that covers most of the frame, in
 //     its regions that touch the frame, plus any region with BndCon > `background_contact`, plus
 //     any region of any phase that runs along two of the top, left and right sides of the frame
-//     (frame pixels of that side / √area > `side_contact` on each; a busy background splits into
-//     several phases, and a character is rarely cut by two of those sides, more often by the bottom).
+//     (frame pixels of that side / √area > `side_contact` on each; a busy background splits
+//     into several phases, and a character is rarely cut by two of those sides, more often by
+//     the bottom).
 //  3. Every other region gets a character score
 //        ( ½ · mean prior + ½ · background-weighted contrast (Zhu et al. Eq. 5, normalised) )
 //        × (½ + ½ · Gaussian centre prior) × (1 − w_bg)
@@ -23,9 +24,9 @@
 //     top/left/right band, small clusters dropped) + w_s · saliency (OpenCV contrib's
 //     fine-grained static saliency, normalised).
 //  4. Regions whose score is at least `select_ratio` × the best score and `min_score`, and
-//     whose area is at least `min_candidate_fraction`, are candidates. Candidates within `link_distance` of each other are joined;
-//     the joined group with the largest score × area (the large central component) is the
-//     character. Its bounding box, padded, starts GrabCut.
+//     whose area is at least `min_candidate_fraction`, are candidates. Candidates within
+//     `link_distance` of each other are joined; the joined group with the largest score × area
+//     (the large central component) is the character. Its bounding box, padded, starts GrabCut.
 
 #include <optional>
 #include <string>

@@ -1,7 +1,8 @@
 #pragma once
 // GrabCut (Rother, Kolmogorov & Blake 2004, the paper's [17]) driven by the Chan–Vese regions,
-// paper §4: the bounding box of the character regions starts GrabCut with no user input; then the regions constrain it — eroded interiors of the character regions become
-// definite foreground, the outside of the box and the eroded background regions definite
+// paper §4: the bounding box of the character regions starts GrabCut with no user input; then
+// the regions constrain it — eroded interiors of the character regions become definite
+// foreground, the outside of the box and the eroded background regions definite
 // background — and GrabCut runs again with the updated colour models (GC_INIT_WITH_MASK).
 //
 // The first pass: outside the box is definite background as with GC_INIT_WITH_RECT. When
@@ -32,9 +33,10 @@ struct GrabCutRefineOptions {
   bool init_with_regions = false; // first pass from `likely_fg` inside the box (else the bare box); measured: composites 0.456 → 0.481 mean IoU, off until measured on masks
   double piece_fraction = 0.1;    // a piece of the result joins the largest if ≥ this × its area (1 = largest only)
   double piece_gap = 0.04;        // … and within this share of the long side of the kept pieces
-  double hole_fraction = 0.0;     // holes in the result up to this × its area are filled (0 = none). Off: at 0.02 the
-                                  // drawn cartoon's eye whites come back (IoU 0.971 → 0.985), but the gaps under the
-                                  // wizard's drawing table fill too and the face drawn on it becomes "the head"
+  // Holes in the result up to this × its area are filled (0 = none). Off: at 0.02 the drawn
+  // cartoon's eye whites come back (IoU 0.971 → 0.985), but the gaps under the wizard's drawing
+  // table fill too and the face drawn on it becomes "the head".
+  double hole_fraction = 0.0;
   std::optional<std::string> validate() const;
 };
 

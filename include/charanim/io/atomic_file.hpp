@@ -43,8 +43,8 @@ class AtomicFile {
 // unless every file was moved out.
 class StagingFolder {
  public:
-  // Creates ".<stem>.charanim-<pid>-<n>.d" in `target`'s folder. Throws Error(input) when the folder
-  // is missing or not writable.
+  // Creates ".<stem>.charanim-<pid>-<n>.d" in `target`'s folder. Throws Error(input) when the
+  // folder is missing or not writable.
   explicit StagingFolder(const std::filesystem::path& target);
   ~StagingFolder();  // removes the folder and whatever is still in it
   StagingFolder(const StagingFolder&) = delete;

@@ -3,8 +3,9 @@
 //
 // The fitted shape field moves sample points x_i (contour samples and the other anchors' origins
 // in key pose A) to y_i = x_i + F(x_i). On a uniform grid over the moving part (100 × 100
-// vertices by default; the paper uses 50 × 50) each vertex x0 gets a Gaussian-weighted local linear regression of y on x
-// (Eq. 9: w_i = exp(−‖x_i − x0‖² / 2k²)); its closed form (Eq. 13–17, multivariate) is
+// vertices by default; the paper uses 50 × 50) each vertex x0 gets a Gaussian-weighted local
+// linear regression of y on x (Eq. 9: w_i = exp(−‖x_i − x0‖² / 2k²)); its closed form
+// (Eq. 13–17, multivariate) is
 //   ŷ(x0) = μ_y + Σ_yx Σ_xx⁻¹ (x0 − μ_x).
 // Written for the displacement d = y − x, the same estimate reads
 //   ŷ(x0) = x0 + μ_d + Σ_dx Σ_xx⁻¹ (x0 − μ_x),

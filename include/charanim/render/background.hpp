@@ -2,10 +2,13 @@
 // The background plate the character is composited over (DESIGN.md, "render").
 //
 //   inpaint      the original picture with the character's area filled, solved at a reduced size
-//                for speed and pasted into the hole at full size: by default an exemplar-based
-//                fill (OpenCV contrib xphoto's shift-map inpainting, which copies patches of the
-//                surroundings: rock stays rock, hair stays hair), or cv::inpaint (Telea's
-//                diffusion, fast but a smooth smear over a large hole) with fill = telea
+//                for speed and pasted into the hole at full size. Along the character's edge
+//                (which shows in every frame) cv::inpaint (Telea's diffusion) continues the
+//                colours beside it; where the character is opaque, away from its edge (hidden
+//                until the character moves off it), fill = exemplar (default) puts OpenCV
+//                contrib xphoto's shift-map inpainting, which copies patches of the
+//                surroundings (rock stays rock, grass stays grass) where diffusion leaves a
+//                smooth smear; fill = telea uses the diffusion there too
 //   keep         the original picture unchanged (the still character stays visible behind)
 //   transparent  nothing: frames carry straight alpha (WebP, PNG, GIF transparency)
 //   #rrggbb      a flat colour
@@ -23,8 +26,8 @@ enum class PlateKind { inpaint, keep, transparent, colour, image };
 struct BackgroundOptions {
   std::string plate = "inpaint";  // inpaint | keep | transparent | #rrggbb | path of a picture
   std::string fill = "exemplar";  // inpaint: exemplar (xphoto shift-map) | telea (cv::inpaint)
-  int working_size = 512;         // inpaint, telea: long side at which the hole is filled
-  int exemplar_size = 256;        // inpaint, exemplar: long side at which the hole is filled (its
+  int working_size = 512;         // inpaint: long side at which the diffusion fill is solved
+  int exemplar_size = 256;        // inpaint, exemplar: long side at which the patches are found (its
                                   // cost grows fast with size: about 0.7 s at 256 px, 2.3 s at 384)
   double hole_grow = 0.01;        // inpaint: the hole is the character grown by this × the long side
   double inpaint_radius = 5;      // inpaint: cv::inpaint radius at working size
