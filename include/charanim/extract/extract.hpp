@@ -62,7 +62,7 @@ struct ExtractOptions {
   int split_depth = 2;               // Chan–Vese two-phase splitting levels (2^depth phases at most)
   double box_padding = 0.03;         // padding of the character box, share of the long side
   bool choose_box = true;            // try centred boxes beside the regions' box, keep the best
-  int choice_size = 200;             // long side, in pixels, of the quick GrabCuts that choose it
+  int choice_size = 160;             // long side, in pixels, of the quick GrabCuts that choose it (200: slower, no more accurate)
   bool coarse_first_pass = true;     // GrabCut's first pass runs at choice_size only (coarse-to-fine)
   double uniform_stddev = 2.0;       // a picture whose colours vary less than this (0–255) is blank
   ChanVeseOptions chan_vese;         // level set parameters
