@@ -3,9 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <climits>
-#include <condition_variable>
-#include <mutex>
-#include <utility>
 #include <exception>
 #include <cmath>
 #include <limits>
@@ -135,7 +132,6 @@ cv::Mat nearest(const cv::Mat& m, cv::Size size) {
 //    cut the character).
 double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
   constexpr double kRareShare = 0.002;  // a colour bin holding less than this share is absent
-  constexpr double kMinCharacterShare = 0.05;  // a matte smaller than this share of the picture
   const int W = bgr.cols, H = bgr.rows;
   const int band = std::max(1, static_cast<int>(std::lround(0.03 * std::min(W, H))));
   std::vector<double> in(512, 0.0), out(512, 0.0), frame_colours(512, 0.0);
@@ -159,11 +155,8 @@ double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
       }
     }
   }
-  // A speck is not a character (and its few colours would overlap nothing). Measured on
-  // masks/ and composites/ with the stricter regions' box among the candidates: a minimum of 1 %
-  // lets a patch of one colour (a shirt, a cushion) win; 3 % and 8 % are each worse than 5 % on
-  // masks/.
-  if (n_in < kMinCharacterShare * W * H || n_out == 0) return -std::numeric_limits<double>::infinity();
+  // A speck is not a character (and its few colours would overlap nothing).
+  if (n_in < 0.01 * W * H || n_out == 0) return -std::numeric_limits<double>::infinity();
   double overlap = 0, left_out = 0;
   for (int k = 0; k < 512; ++k) {
     overlap += std::min(in[k] / n_in, out[k] / n_out);
@@ -306,8 +299,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
 
   // 1–2. Chan–Vese regions and the character among them, at region_size. With no hint, the
   // boxes GrabCut may start from are tried at choice_size at the same time: the two centred
-  // boxes on one thread while the other finds the regions, then the regions' two boxes one on
-  // each thread.
+  // boxes on one thread while the other finds the regions and then tries their box.
   const double rs = std::min(1.0, static_cast<double>(options.region_size) / long_side);
   const cv::Mat small = resized(image.bgr, rs);
   const bool choosing = !options.hint_rect && options.hint_mask.empty() && options.choose_box;
@@ -321,60 +313,22 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
       1, static_cast<int>(std::lround(options.box_padding * std::max(qsize.width, qsize.height))));
   const int quick_iterations = options.grabcut.rect_iterations;
   CharacterRegions regions;
-  std::vector<Candidate> candidates(choosing ? 4 : 0);  // the regions' box, the centred ones, the strict regions' box
-  // The candidate boxes as jobs for both threads: the centred ones at once, the regions' two
-  // when the regions are found; whichever thread is free takes the next one. A thread waits
-  // only while the regions are being found on the other; cv::parallel_for_ hands out its
-  // stripes in order, so a single thread (nested or serial run) finds the regions first and
-  // never waits.
-  std::mutex jobs_mutex;
-  std::condition_variable jobs_ready;
-  std::vector<std::pair<int, cv::Rect>> jobs;  // candidate index, box at choice_size
-  if (choosing) {
-    jobs.emplace_back(1, centred_box(qsize, 0.03));
-    jobs.emplace_back(2, centred_box(qsize, 0.15));
-  }
-  bool regions_known = false;
-  auto work = [&] {
-    for (;;) {
-      std::pair<int, cv::Rect> job;
-      {
-        std::unique_lock<std::mutex> lock(jobs_mutex);
-        jobs_ready.wait(lock, [&] { return !jobs.empty() || regions_known; });
-        if (jobs.empty()) return;
-        job = jobs.front();  // in order: the largest box, which costs most, starts first
-        jobs.erase(jobs.begin());
-      }
-      candidates[job.first] = try_box(quick, job.second, quick_iterations, options.seed);
-    }
-  };
-  auto regions_known_now = [&] {
-    {
-      std::lock_guard<std::mutex> lock(jobs_mutex);
-      regions_known = true;
-    }
-    jobs_ready.notify_all();
-  };
+  std::vector<Candidate> candidates(choosing ? 3 : 0);  // the regions' box, then the centred ones
   side_by_side(
       [&] {
-        try {
-          SeededRng task_rng(options.seed);  // this task's thread: k-means of the region choice
-          const cv::Mat phases = chan_vese_phases(chan_vese_data(small), options.chan_vese, options.split_depth);
-          regions = find_character_regions(small, phases, options.regions);
-        } catch (...) {
-          regions_known_now();  // the other thread must not wait for boxes that never come
-          throw;
-        }
+        SeededRng task_rng(options.seed);  // this task's thread: k-means of the region choice
+        const cv::Mat phases = chan_vese_phases(chan_vese_data(small), options.chan_vese, options.split_depth);
+        regions = find_character_regions(small, phases, options.regions);
         if (choosing && regions.box.area() > 0) {
-          std::lock_guard<std::mutex> lock(jobs_mutex);
-          jobs.emplace_back(0, padded(scale_rect(regions.box, cs / rs, qsize), qpad, qsize));
-          if (regions.strict_box.area() > 0 && regions.strict_box != regions.box)
-            jobs.emplace_back(3, padded(scale_rect(regions.strict_box, cs / rs, qsize), qpad, qsize));
+          candidates[0] = try_box(quick, padded(scale_rect(regions.box, cs / rs, qsize), qpad, qsize),
+                                  quick_iterations, options.seed);
         }
-        regions_known_now();
-        work();
       },
-      work);
+      [&] {
+        if (!choosing) return;
+        candidates[1] = try_box(quick, centred_box(qsize, 0.03), quick_iterations, options.seed);
+        candidates[2] = try_box(quick, centred_box(qsize, 0.15), quick_iterations, options.seed);
+      });
   summary.phases = 1 << options.split_depth;
   summary.regions = static_cast<int>(regions.info.size());
   for (const RegionInfo& r : regions.info) summary.character_regions += r.character ? 1 : 0;

@@ -5,8 +5,7 @@
 //  2. The character regions (character_regions.hpp): background = the phase that dominates the
 //     border; the character = the best-scoring group of the other regions. Their box starts
 //     GrabCut with no user input — or, with `choose_box`, one of a few candidate boxes (the
-//     regions' box, the stricter regions' box and two boxes centred in the frame; a matte under
-//     5 % of the picture is no candidate), each tried with a quick GrabCut on a
+//     regions' box and boxes centred in the frame), each tried with a quick GrabCut on a
 //     small copy (`choice_size`); the one whose character and background are most distinct in
 //     colour and whose character touches the frame least is kept (`box_score` in extract.cpp).
 //     The centred boxes are tried on a second thread while the regions are found.
@@ -62,7 +61,7 @@ struct ExtractOptions {
   int split_depth = 2;               // Chan–Vese two-phase splitting levels (2^depth phases at most)
   double box_padding = 0.03;         // padding of the character box, share of the long side
   bool choose_box = true;            // try centred boxes beside the regions' box, keep the best
-  int choice_size = 160;             // long side, in pixels, of the quick GrabCuts that choose it (200: slower, no more accurate)
+  int choice_size = 200;             // long side, in pixels, of the quick GrabCuts that choose it
   bool coarse_first_pass = true;     // GrabCut's first pass runs at choice_size only (coarse-to-fine)
   double uniform_stddev = 2.0;       // a picture whose colours vary less than this (0–255) is blank
   ChanVeseOptions chan_vese;         // level set parameters
