@@ -124,14 +124,11 @@ cv::Mat nearest(const cv::Mat& m, cv::Size size) {
 //    channel: 0 = no colour in common, 1 = the same distribution);
 //  - the share of the picture's frame the character covers (a character is framed by
 //    background; a matte that runs along the frame has taken the background in);
-//  - the share of the picture left outside the matte in colours the frame does not have but
-//    the matte does (a part of the character was left out: a matte of half of it). Colours
-//    of neither the frame nor the matte do not count: a second distinct thing in the picture
-//    (a lit rock face behind the character) is not the character's missing half.
+//  - the share of the picture left outside the matte in colours the frame does not have
+//    (something that is not background was left out: a matte of half the character);
 //  - the share of the box's sides inside the picture that the character runs along (the box
 //    cut the character).
 double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
-  constexpr double kRareShare = 0.002;  // a colour bin holding less than this share is absent
   const int W = bgr.cols, H = bgr.rows;
   const int band = std::max(1, static_cast<int>(std::lround(0.03 * std::min(W, H))));
   std::vector<double> in(512, 0.0), out(512, 0.0), frame_colours(512, 0.0);
@@ -160,7 +157,7 @@ double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
   double overlap = 0, left_out = 0;
   for (int k = 0; k < 512; ++k) {
     overlap += std::min(in[k] / n_in, out[k] / n_out);
-    if (frame_colours[k] < kRareShare * n_band && in[k] >= kRareShare * n_in) left_out += out[k];
+    if (frame_colours[k] < 0.002 * n_band) left_out += out[k];
   }
   double frame = 0;
   for (int x = 0; x < W; ++x)
