@@ -127,12 +127,12 @@ cv::Mat inpaint_background(const cv::Mat& bgr, const cv::Mat& alpha, const Backg
   // edge: hidden until the character moves off it, and then texture (rock, grass, hair) rather
   // than a smooth smear; patches copied from elsewhere would stand out as a seam in the band.
   cv::Mat fill = filled_at(bgr, hole, o.working_size, false, o.inpaint_radius);
-  cv::Mat core_weight;  // 0 … 1: how much of the exemplar fill
   if (o.fill == "exemplar") {
     cv::Mat core;
     cv::erode(alpha == 255, core, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
     if (cv::countNonZero(core) > 0) {
       const cv::Mat patches = filled_at(bgr, hole, o.exemplar_size, true, o.inpaint_radius);
+      cv::Mat core_weight;  // 0 … 1: how much of the exemplar fill
       core.convertTo(core_weight, CV_32F, 1.0 / 255.0);
       cv::GaussianBlur(core_weight, core_weight, cv::Size(k, k), 0);
       core_weight.setTo(0, alpha != 255);
