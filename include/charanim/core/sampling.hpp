@@ -20,7 +20,8 @@ template <class T, class R = T> inline R sample_bilinear(const cv::Mat& image, f
   const float fx = x - x0, fy = y - y0;
   const T* r0 = image.ptr<T>(y0);
   const T* r1 = image.ptr<T>(y1);
-  return (R(r0[x0]) * (1 - fx) + R(r0[x1]) * fx) * (1 - fy) + (R(r1[x0]) * (1 - fx) + R(r1[x1]) * fx) * fy;
+  return (R(r0[x0]) * (1 - fx) + R(r0[x1]) * fx) * (1 - fy) +
+         (R(r1[x0]) * (1 - fx) + R(r1[x1]) * fx) * fy;
 }
 
 // A CV_32FC2 field at (x, y).
