@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-build/charanim animate build/example/wizard.png -o "$tmp/f.png" --frames 24 -q
+build/charanim animate build/example/cartoon.png -o "$tmp/f.png" --frames 24 -q
 # Frames 0, 3, 6, 9, 12 of 24: from key pose A to key pose B (the ping-pong's first half).
 convert "$tmp"/f-000.png "$tmp"/f-003.png "$tmp"/f-006.png "$tmp"/f-009.png "$tmp"/f-012.png \
   -resize 50% +append docs/images/example_strip.png
@@ -25,7 +25,7 @@ fi
 
 # What the correspondence stage sees (charanim inspect): matched feature blocks and the anchors.
 mkdir -p "$tmp/inspect"
-build/charanim inspect build/example/wizard.png -o "$tmp/inspect" -q
+build/charanim inspect build/example/cartoon.png -o "$tmp/inspect" -q
 convert "$tmp/inspect/4-matches.png" -resize 50% docs/images/example_matches.png
 convert "$tmp/inspect/5-anchors.png" -resize 60% docs/images/example_anchors.png
 if [ -f "$mona" ]; then

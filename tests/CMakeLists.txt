@@ -1,16 +1,16 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# The bundled example picture, derived from ImageMagick's built-in `wizard:` image.
+# The bundled example picture (README command 1): a drawn cartoon from the Magick Vector Graphics
+# in examples/, the character on a transparent layer (its alpha is the true matte) laid over its
+# background. A second test picture is derived from ImageMagick's built-in `wizard:` image.
 find_program(CHARANIM_CONVERT convert)
-set(CHARANIM_EXAMPLE ${PROJECT_BINARY_DIR}/example/wizard.png)
+set(CHARANIM_WIZARD ${PROJECT_BINARY_DIR}/example/wizard.png)
 if(CHARANIM_CONVERT)
-  add_custom_command(OUTPUT ${CHARANIM_EXAMPLE}
+  add_custom_command(OUTPUT ${CHARANIM_WIZARD}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${PROJECT_BINARY_DIR}/example
-    COMMAND ${CHARANIM_CONVERT} wizard: -strip PNG24:${CHARANIM_EXAMPLE}
-    COMMENT "Deriving the example picture from ImageMagick's wizard:")
-  # A drawn cartoon from the Magick Vector Graphics in examples/: the character on a transparent
-  # layer (its alpha is the true matte) laid over its background.
+    COMMAND ${CHARANIM_CONVERT} wizard: -strip PNG24:${CHARANIM_WIZARD}
+    COMMENT "Deriving a test picture from ImageMagick's wizard:")
   set(CHARANIM_CARTOON ${PROJECT_BINARY_DIR}/example/cartoon.png)
   set(CHARANIM_CARTOON_LAYER ${PROJECT_BINARY_DIR}/example/cartoon_character.png)
   set(CHARANIM_CARTOON_BG ${PROJECT_BINARY_DIR}/example/cartoon_background.png)
@@ -24,8 +24,8 @@ if(CHARANIM_CONVERT)
             -strip PNG24:${CHARANIM_CARTOON}
     DEPENDS ${PROJECT_SOURCE_DIR}/examples/cartoon_character.mvg
             ${PROJECT_SOURCE_DIR}/examples/cartoon_background.mvg
-    COMMENT "Drawing the cartoon test picture from examples/*.mvg")
-  add_custom_target(charanim_example ALL DEPENDS ${CHARANIM_EXAMPLE} ${CHARANIM_CARTOON})
+    COMMENT "Drawing the example picture from examples/*.mvg")
+  add_custom_target(charanim_example ALL DEPENDS ${CHARANIM_CARTOON} ${CHARANIM_WIZARD})
 endif()
 
 add_executable(charanim_tests)
@@ -40,7 +40,8 @@ target_link_libraries(charanim_tests PRIVATE charanim::charanim GTest::gtest GTe
                       opencv_imgcodecs GIF::GIF PNG::PNG JPEG::JPEG ZLIB::ZLIB)
 target_compile_definitions(charanim_tests PRIVATE
   CHARANIM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
-  CHARANIM_EXAMPLE_PICTURE="${CHARANIM_EXAMPLE}"
+  CHARANIM_EXAMPLE_PICTURE="${PROJECT_BINARY_DIR}/example/cartoon.png"
+  CHARANIM_WIZARD_PICTURE="${CHARANIM_WIZARD}"
   CHARANIM_CARTOON_PICTURE="${PROJECT_BINARY_DIR}/example/cartoon.png"
   CHARANIM_CARTOON_LAYER="${PROJECT_BINARY_DIR}/example/cartoon_character.png"
   CHARANIM_CLI_PATH="$<TARGET_FILE:charanim_cli>")

@@ -125,8 +125,9 @@ CLI::App* setup_animate(CLI::App& app, AnimateCli& cli) {
 
   cli.part_option =
       cmd->add_option("--part", cli.part,
-                      "Moving part mirrored by key pose B: auto (a detected head, else the whole "
-                      "character), whole, x,y,w,h, or a mask picture (white = part)")
+                      "Moving part mirrored by key pose B: auto (a detected face's head, else "
+                      "the silhouette above a clear neck, else the whole character), whole, "
+                      "x,y,w,h, or a mask picture (white = part)")
           ->capture_default_str()
           ->group(kPose);
   CLI::Option* second = cmd->add_option("--second-pose", cli.options.second_pose,

@@ -29,6 +29,7 @@ std::optional<std::string> CorrespondOptions::validate() const {
                         check_range("flow_weight", flow_weight, 0.0, 100.0),
                         check_range("flow_block_clearance", flow_block_clearance, 0.0, 10.0),
                         check_range("prealign_sigma", prealign_sigma, 0.01, 2.0),
+                        check_range("interior_margin", interior_margin, 0.0, 0.5),
                         check_range("ring_distance", ring_distance, 0.0, 2.0),
                         check_range("ring_spacing", ring_spacing, 1.0, 1000.0),
                         check_range("ring_weight", ring_weight, 0.0, 100.0),
@@ -479,6 +480,21 @@ void refine_inverse(CoarseField& field) {
   }
 }
 
+// The coarse field of a full-size forward displacement d, with its inverse: first guess
+// e(z) = −d(z − d(z)), then Newton.
+CoarseField with_inverse(const cv::Mat& forward) {
+  CoarseField field;
+  field.forward = forward;
+  field.inverse.create(forward.size(), CV_32FC2);
+  for (int y = 0; y < forward.rows; ++y)
+    for (int x = 0; x < forward.cols; ++x) {
+      const cv::Vec2f f = forward.at<cv::Vec2f>(y, x);
+      field.inverse.at<cv::Vec2f>(y, x) = -sample_field(forward, x - f[0], y - f[1]);
+    }
+  refine_inverse(field);
+  return field;
+}
+
 // Mirror poses, the first guess of the pre-alignment for large moves: the silhouette's best
 // sliding, as a full-size displacement (empty when none overlays B on A better than the
 // identity). Candidates: A's silhouette paired with B's at every cyclic shift of their
@@ -547,6 +563,91 @@ cv::Mat silhouette_sliding(const KeyPoses& poses, const cv::Mat& grey_a, const c
   if (best_cost >= identity) return {};
   const int step = std::max(2, static_cast<int>(sigma / 4));
   const auto [from, to] = partners(best, 1);
+  return upsampled(exponential(fitted_velocity(from, to, size, sigma, step), step, 1.0), step,
+                   size);
+}
+
+// Mirror poses, a pre-alignment for features that slide across the part under the mirror: a
+// face turned to one side has, in its mirror, its eyes, nose and mouth where the other side's
+// were, while the outline of the head hardly changes, so the twin of each feature is on the
+// wrong side (pairing them folds the field) and the nearest look-alike is the wrong feature.
+// The layout of the inside as a whole is what moves: the translation t that best lays B's inner
+// detail on A's (the correlation of |p − G_3 ∗ p|, p the premultiplied luminance, over the
+// part's inside at least `margin` from its edge, at most 160 px across), searched over
+// horizontal moves up to half the part's width and small vertical ones. The map moves that
+// inside by t and holds the silhouette on its order-preserving partners, fitted as a smooth
+// fold-free map like the sliding above (where the two disagree it squeezes instead of folding).
+// Empty when the best t is no move.
+cv::Mat interior_shift(const KeyPoses& poses, const cv::Mat& grey_a, const cv::Mat& grey_b,
+                       const Contour& sil_a, const Contour& sil_b, const std::vector<int>& dtw,
+                       double sigma, double margin) {
+  const cv::Size size = grey_a.size();
+  const cv::Rect box = poses.part.box;
+  const double scale = std::min(1.0, 160.0 / std::max(box.width, box.height));
+  auto inside_of = [&](const cv::Mat& alpha, double reach) {  // the part's inside, `reach` deep
+    // Within the silhouette's outer outline: a hole (an eye white taken for background) is
+    // still inside.
+    std::vector<std::vector<cv::Point>> outlines;
+    cv::findContours(alpha >= 128, outlines, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+    cv::Mat filled = cv::Mat::zeros(size, CV_8U);
+    cv::drawContours(filled, outlines, -1, cv::Scalar(255), cv::FILLED);
+    cv::Mat part = (poses.part.mask >= 128) & filled, padded, depth;
+    cv::copyMakeBorder(part, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    cv::distanceTransform(padded, depth, cv::DIST_L2, 3);
+    return cv::Mat(depth(cv::Rect(1, 1, size.width, size.height)) >= reach);
+  };
+  auto detail = [&](const cv::Mat& grey, const cv::Mat& alpha, const cv::Mat& inside) {
+    cv::Mat p = premultiplied(grey, alpha, scale), blurred, in;
+    cv::GaussianBlur(p, blurred, cv::Size(), 3.0);
+    cv::resize(inside, in, p.size(), 0, 0, cv::INTER_NEAREST);
+    cv::Mat d = cv::abs(p - blurred), out = cv::Mat::zeros(p.size(), CV_32F);
+    d.copyTo(out, in);
+    return out;
+  };
+  const cv::Mat inner_a = inside_of(poses.a.alpha, margin);
+  const cv::Mat da = detail(grey_a, poses.a.alpha, inner_a);
+  const cv::Mat db = detail(grey_b, poses.b.alpha, inside_of(poses.b.alpha, margin));
+  if (cv::countNonZero(da) == 0 || cv::countNonZero(db) == 0) return {};
+  const int reach_x = static_cast<int>(0.5 * box.width * scale),
+            reach_y = static_cast<int>(0.1 * box.height * scale);
+  double best_score = -1;
+  cv::Point best(0, 0);
+  for (int ty = -reach_y; ty <= reach_y; ++ty)
+    for (int tx = -reach_x; tx <= reach_x; ++tx) {
+      double score = 0;
+      for (int y = std::max(0, -ty); y < std::min(da.rows, da.rows - ty); ++y) {
+        const float* ra = da.ptr<float>(y);
+        const float* rb = db.ptr<float>(y + ty);
+        for (int x = std::max(0, -tx); x < std::min(da.cols, da.cols - tx); ++x)
+          score += ra[x] * rb[x + tx];
+      }
+      // Ties go to the shorter move.
+      if (score > best_score * (1 + 1e-9) ||
+          (score >= best_score && std::hypot(tx, ty) < std::hypot(best.x, best.y))) {
+        best_score = score;
+        best = cv::Point(tx, ty);
+      }
+    }
+  const Eigen::Vector2d t(best.x / scale, best.y / scale);
+  if (t.norm() < 2) return {};
+  // Partners: silhouette samples (in the part) to theirs; a grid over the inside to itself + t.
+  std::vector<Eigen::Vector2d> from, to;
+  const int n = static_cast<int>(sil_a.rows());
+  for (int i = 0; i < n; i += std::max(1, n / 160)) {
+    const Eigen::Vector2d a = sil_a.row(i).transpose();
+    const bool still = poses.part.kind != "whole" && at_or_zero(poses.part.mask, a) == 0;
+    from.push_back(a);
+    const Eigen::Vector2d partner = sil_b.row(dtw[static_cast<std::size_t>(i)]).transpose();
+    to.push_back(still ? a : partner);
+  }
+  const int grid = std::max(4, std::max(box.width, box.height) / 16);
+  for (int y = box.y + grid / 2; y < box.y + box.height; y += grid)
+    for (int x = box.x + grid / 2; x < box.x + box.width; x += grid)
+      if (inner_a.at<std::uint8_t>(y, x)) {
+        from.emplace_back(x, y);
+        to.push_back(from.back() + t);
+      }
+  const int step = std::max(2, static_cast<int>(sigma / 4));
   return upsampled(exponential(fitted_velocity(from, to, size, sigma, step), step, 1.0), step,
                    size);
 }
@@ -654,18 +755,9 @@ CoarseField demons_prealignment(const KeyPoses& poses, const cv::Mat& grey_a, co
   const double jacobian = smallest_jacobian(d, near);
   if (!(aligned < 0.9 * identity) || !(jacobian > 0.1)) return {};
   *cost = aligned;
-  CoarseField field;
-  cv::resize(d, field.forward, size, 0, 0, cv::INTER_LINEAR);
-  field.forward *= 1.0 / scale;
-  // First guess of the inverse: e(z) = −d(z − d(z)); then Newton.
-  field.inverse.create(size, CV_32FC2);
-  for (int y = 0; y < size.height; ++y)
-    for (int x = 0; x < size.width; ++x) {
-      const cv::Vec2f f = field.forward.at<cv::Vec2f>(y, x);
-      field.inverse.at<cv::Vec2f>(y, x) = -sample_field(field.forward, x - f[0], y - f[1]);
-    }
-  refine_inverse(field);
-  return field;
+  cv::Mat forward;
+  cv::resize(d, forward, size, 0, 0, cv::INTER_LINEAR);
+  return with_inverse(forward * (1.0 / scale));
 }
 
 // p + F(p) when the forward flow F and the backward flow G agree there (|F(p) + G(p + F(p))| ≤
@@ -824,30 +916,6 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
     result.matching = match_blocks(result.blocks_a, result.blocks_b, matching);
   }
 
-  // Block anchors: each matched block's samples carried by an orientation-preserving similarity.
-  std::vector<bool> covered(static_cast<std::size_t>(count),
-                            false);                              // silhouette samples in blocks
-  std::vector<std::pair<Eigen::Vector2d, double>> moved_blocks;  // (A position, clearance)
-  for (const BlockMatch& m : result.matching.matches) {
-    const FeatureBlock& ba = result.blocks_a[static_cast<std::size_t>(m.a)];
-    const FeatureBlock& bb = result.blocks_b[static_cast<std::size_t>(m.b)];
-    const std::vector<Eigen::Vector2d> pa = block_samples(ba, result.contours_a);
-    std::vector<Eigen::Vector2d> pb =
-        resample_run(block_samples(bb, result.contours_b), static_cast<int>(pa.size()));
-    if (pa.size() < 2 || pb.size() != pa.size()) continue;
-    const Similarity sim = fit_similarity(pa, pb, options.max_block_rotation);
-    for (const Eigen::Vector2d& p : pa)
-      list.add(p, sim(p), options.block_weight, AnchorSource::block);
-    if (ba.contour == 0) {
-      for (int k = 0; k < ba.count; ++k)
-        covered[static_cast<std::size_t>(((ba.first + k) % count + count) % count)] = true;
-    }
-    if ((sim(ba.position) - ba.position).norm() > 2.0) {
-      moved_blocks.emplace_back(ba.position,
-                                options.flow_block_clearance * options.blocks.block_length_px);
-    }
-  }
-
   cv::Mat inner;  // the character eroded: pixels whose flow is the character's own
   cv::erode(poses.a.alpha >= 128, inner, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
 
@@ -856,6 +924,7 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
   // at that coarse level: used directly as anchors they are off by several pixels wherever two
   // silhouettes bend differently, and fold the field.
   cv::Mat flow_ab, flow_ba;
+  bool prealigned = false;  // the flow is a pre-aligned registration's
   const bool flow_check = mirror ? options.mirror_flow_check : options.flow_check;
   if (options.use_flow) {
     CoarseField coarse;
@@ -875,18 +944,65 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
     }
     cv::Mat* backward = flow_check ? &flow_ba : nullptr;  // only the check needs it
     dense_registration(grey_a, grey_b, CoarseField{}, &flow_ab, backward);
-    if (!coarse.forward.empty()) {
-      // The pre-aligned registration replaces DIS alone when it overlays B on A better over
-      // the character.
+    std::vector<CoarseField> candidates;
+    if (!coarse.forward.empty()) candidates.push_back(std::move(coarse));
+    if (mirror && options.mirror_interior_shift && poses.part.kind != "whole" &&
+        (!poses.part.face || options.interior_shift_face_heads)) {
+      const int side = std::max(poses.part.box.width, poses.part.box.height);
+      const cv::Mat shift = interior_shift(poses, grey_a, grey_b, sil_a, sil_b, partner,
+                                           std::max(2.0, options.prealign_sigma * side),
+                                           options.interior_margin * side);
+      if (!shift.empty()) candidates.push_back(with_inverse(shift));
+    }
+    // A pre-aligned registration replaces DIS alone when it overlays B on A better over the
+    // character.
+    double best_error = candidates.empty() ? 0 : flow_overlay_error(grey_a, grey_b, flow_ab, inner);
+    for (const CoarseField& c : candidates) {
       cv::Mat pre_ab, pre_ba;
-      dense_registration(grey_a, grey_b, coarse, &pre_ab, backward ? &pre_ba : nullptr);
-      if (flow_overlay_error(grey_a, grey_b, pre_ab, inner) <
-          flow_overlay_error(grey_a, grey_b, flow_ab, inner)) {
+      dense_registration(grey_a, grey_b, c, &pre_ab, backward ? &pre_ba : nullptr);
+      const double error = flow_overlay_error(grey_a, grey_b, pre_ab, inner);
+      if (error < best_error) {
+        best_error = error;
         flow_ab = pre_ab;
         flow_ba = pre_ba;
+        prealigned = true;
       }
     }
   }
+  // Block anchors: each matched block's samples carried by an orientation-preserving similarity.
+  std::vector<bool> covered(static_cast<std::size_t>(count),
+                            false);                              // silhouette samples in blocks
+  std::vector<std::pair<Eigen::Vector2d, double>> moved_blocks;  // (A position, clearance)
+  for (const BlockMatch& m : result.matching.matches) {
+    const FeatureBlock& ba = result.blocks_a[static_cast<std::size_t>(m.a)];
+    const FeatureBlock& bb = result.blocks_b[static_cast<std::size_t>(m.b)];
+    const std::vector<Eigen::Vector2d> pa = block_samples(ba, result.contours_a);
+    std::vector<Eigen::Vector2d> pb =
+        resample_run(block_samples(bb, result.contours_b), static_cast<int>(pa.size()));
+    if (pa.size() < 2 || pb.size() != pa.size()) continue;
+    const Similarity sim = fit_similarity(pa, pb, options.max_block_rotation);
+    if (prealigned) {
+      // A pre-aligned registration has carried the part's layout as a whole (large, smooth
+      // moves that DIS alone cannot make); a block that the appearance matching pairs elsewhere
+      // (most often with its own mirrored twin, on the far side of that layout) is left out.
+      const cv::Vec2f f = sample_field(flow_ab, static_cast<float>(ba.position.x()),
+                                       static_cast<float>(ba.position.y()));
+      if ((sim(ba.position) - ba.position - Eigen::Vector2d(f[0], f[1])).norm() >
+          0.5 * options.blocks.block_length_px)
+        continue;
+    }
+    for (const Eigen::Vector2d& p : pa)
+      list.add(p, sim(p), options.block_weight, AnchorSource::block);
+    if (ba.contour == 0) {
+      for (int k = 0; k < ba.count; ++k)
+        covered[static_cast<std::size_t>(((ba.first + k) % count + count) % count)] = true;
+    }
+    if ((sim(ba.position) - ba.position).norm() > 2.0) {
+      moved_blocks.emplace_back(ba.position,
+                                options.flow_block_clearance * options.blocks.block_length_px);
+    }
+  }
+
   auto consistent_flow = [&](const Eigen::Vector2d& p) -> std::optional<Eigen::Vector2d> {
     if (flow_ab.empty()) return std::nullopt;
     if (!flow_check) {

@@ -26,7 +26,8 @@ std::optional<std::string> PartOptions::validate() const {
                         check_range("head_width", head_width, 1.0, 4.0),
                         check_range("head_height", head_height, 1.0, 4.0),
                         check_range("head_raise", head_raise, -1.0, 1.0),
-                        check_range("feather", feather, 0.0, 0.5)});
+                        check_range("feather", feather, 0.0, 0.5),
+                        check_range("neck_ratio", neck_ratio, 0.0, 1.0)});
 }
 
 PartOptions parse_part(const std::string& value) {
@@ -92,6 +93,45 @@ std::vector<cv::Rect> detect_faces(const cv::Mat& grey, const cv::Rect& roi, int
   std::stable_sort(faces.begin(), faces.end(),
                    [](const cv::Rect& a, const cv::Rect& b) { return a.area() > b.area(); });
   return faces;
+}
+
+// A drawn character's head where no face cascade fires (a cartoon face is not a photographed
+// one): the silhouette above its neck. Row by row over the filled silhouette, the neck is the
+// narrowest row between 12 % and 55 % of the character's height at most `neck_ratio` × the
+// widest row above it (the head) and × the widest row within 20 % of the height below it (the
+// shoulders). Returns the head's mask (the silhouette above the neck), or empty when no row
+// qualifies or the head is not between 5 % and 60 % of the character.
+cv::Mat head_above_neck(const cv::Mat& alpha, const cv::Rect& box, double neck_ratio,
+                        int* neck_row) {
+  std::vector<std::vector<cv::Point>> outlines;
+  cv::findContours(alpha >= 128, outlines, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  if (outlines.empty()) return {};
+  cv::Mat filled = cv::Mat::zeros(alpha.size(), CV_8U);
+  cv::drawContours(filled, outlines, -1, cv::Scalar(255), cv::FILLED);
+  const int h = box.height;
+  if (h < 20) return {};
+  std::vector<int> width(static_cast<std::size_t>(h));
+  for (int r = 0; r < h; ++r)
+    width[static_cast<std::size_t>(r)] =
+        cv::countNonZero(filled(cv::Rect(box.x, box.y + r, box.width, 1)));
+  int best = -1;
+  for (int r = static_cast<int>(0.12 * h); r <= static_cast<int>(0.55 * h) && r < h; ++r) {
+    const int w = width[static_cast<std::size_t>(r)];
+    if (w <= 0) continue;
+    const int above = *std::max_element(width.begin(), width.begin() + r);
+    const int below = *std::max_element(
+        width.begin() + r + 1, width.begin() + std::min(h, r + 1 + static_cast<int>(0.2 * h)));
+    if (w > neck_ratio * above || w > neck_ratio * below) continue;
+    if (best < 0 || w < width[static_cast<std::size_t>(best)]) best = r;
+  }
+  if (best < 0) return {};
+  cv::Mat head = cv::Mat::zeros(alpha.size(), CV_8U);
+  const cv::Rect top(box.x, box.y, box.width, best);
+  head(top).setTo(255, alpha(top) > 0);
+  const int area = cv::countNonZero(head), character = cv::countNonZero(alpha > 0);
+  if (area < 0.05 * character || area > 0.6 * character) return {};
+  *neck_row = box.y + best;
+  return head;
 }
 
 }  // namespace
@@ -166,11 +206,23 @@ MovingPart choose_moving_part(const Image& image, const Matte& matte, const Part
         }
         hard = head_mask;
         part.kind = "head";
+        part.face = true;
         std::ostringstream s;
         s << "face detected at " << face.x << "," << face.y << "," << face.width << ","
           << face.height;
         part.reason = s.str();
         break;
+      }
+      int neck = 0;
+      if (part.kind == "whole" && options.neck_ratio > 0) {
+        if (cv::Mat head =
+                head_above_neck(matte.alpha, matte.box & frame, options.neck_ratio, &neck);
+            !head.empty()) {
+          hard = head;
+          part.kind = "head";
+          part.reason = (faces.empty() ? "no face detected; " : "no face on the character; ") +
+                        std::string("the silhouette above its neck at y = ") + std::to_string(neck);
+        }
       }
       break;
     }

@@ -111,6 +111,7 @@ template <class V> void fields(V& v, PartOptions& o) {
   v("head_height", o.head_height);
   v("head_raise", o.head_raise);
   v("feather", o.feather);
+  v("neck_ratio", o.neck_ratio);
 }
 
 template <class V> void fields(V& v, FeatureBlockOptions& o) {
@@ -154,6 +155,9 @@ template <class V> void fields(V& v, CorrespondOptions& o) {
   v("flow_block_clearance", o.flow_block_clearance);
   v("mirror_prealign", o.mirror_prealign);
   v("prealign_sigma", o.prealign_sigma);
+  v("mirror_interior_shift", o.mirror_interior_shift);
+  v("interior_shift_face_heads", o.interior_shift_face_heads);
+  v("interior_margin", o.interior_margin);
   v("ring_distance", o.ring_distance);
   v("ring_spacing", o.ring_spacing);
   v("ring_weight", o.ring_weight);

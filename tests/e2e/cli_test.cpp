@@ -126,7 +126,7 @@ TEST(Example, AnimatesToALoopingGifTwiceByteIdentical) {
   ASSERT_TRUE(gif.ok);
   EXPECT_GE(gif.frames, 24);
   EXPECT_EQ(gif.width, 480);
-  EXPECT_EQ(gif.height, 640);
+  EXPECT_EQ(gif.height, 480);
   EXPECT_EQ(gif.loop_count, 0);
 
   const nlohmann::json report = nlohmann::json::parse(slurp(dir / "a.json"));
@@ -142,6 +142,12 @@ TEST(Example, AnimatesToALoopingGifTwiceByteIdentical) {
   EXPECT_TRUE(report["quality"]["foldover_fraction"].is_number());
   EXPECT_TRUE(report["quality"]["ghosting_mid"].is_number());
   EXPECT_GT(report["output"]["bytes"].get<long long>(), 1000);
+  // The drawn boy's head is found above his neck (no face cascade fires on a drawing) and turns:
+  // the middle frame ghosts clearly less than a cross-dissolve of the two key poses would.
+  EXPECT_EQ(report["part"]["kind"], "head");
+  const double ratio = report["quality"]["ghosting_mid"].get<double>() /
+                       report["quality"]["crossdissolve_ghosting_mid"].get<double>();
+  EXPECT_LT(ratio, 0.85);
 }
 
 TEST(RealData, PortraitsAnimateToPngFrames) {

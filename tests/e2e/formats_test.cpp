@@ -29,9 +29,9 @@ std::vector<std::string> list_dir(const fs::path& folder) {
   return names;
 }
 
-// The example wizard at 72 × 96 (a character on a white page), written into `dir`.
+// The wizard test picture at 72 × 96 (a character on a white page), written into `dir`.
 std::optional<fs::path> small_wizard(const test::ScratchDir& dir, const std::string& name = "w.png") {
-  const auto example = test::example_picture();
+  const auto example = test::wizard_picture();
   if (!example) return std::nullopt;
   const cv::Mat full = cv::imread(example->string());
   cv::Mat small;
@@ -41,9 +41,9 @@ std::optional<fs::path> small_wizard(const test::ScratchDir& dir, const std::str
   return p;
 }
 
-#define REQUIRE_WIZARD(var, dir)                                                   \
-  const auto var##_opt = small_wizard(dir);                                        \
-  if (!var##_opt) GTEST_SKIP() << "example picture not built (ImageMagick missing)"; \
+#define REQUIRE_WIZARD(var, dir)                                                    \
+  const auto var##_opt = small_wizard(dir);                                         \
+  if (!var##_opt) GTEST_SKIP() << "wizard picture not built (ImageMagick missing)"; \
   const fs::path var = *var##_opt
 
 // Pixel (x, y) of the picture is character (alpha 255 in the extraction) or page (alpha 0):
@@ -152,8 +152,8 @@ TEST(Formats, PngFramesWithTransparentBackgroundAndSpriteSheet) {
 
 TEST(Formats, Mp4DecodesAsH264WithFramesRateAndEvenSize) {
   test::ScratchDir dir;
-  const auto example = test::example_picture();
-  if (!example) GTEST_SKIP() << "example picture not built";
+  const auto example = test::wizard_picture();
+  if (!example) GTEST_SKIP() << "wizard picture not built";
   cv::Mat small;
   cv::resize(cv::imread(example->string()), small, {71, 95}, 0, 0, cv::INTER_AREA);  // odd
   cv::imwrite((dir / "odd.png").string(), small);

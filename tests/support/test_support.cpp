@@ -29,12 +29,17 @@ std::optional<fs::path> shared_data() {
   return std::nullopt;
 }
 
-std::optional<fs::path> example_picture() {
-  const fs::path p = CHARANIM_EXAMPLE_PICTURE;
+namespace {
+std::optional<fs::path> built(const fs::path& p) {
   std::error_code ec;
   if (fs::exists(p, ec)) return p;
   return std::nullopt;
 }
+}  // namespace
+
+std::optional<fs::path> example_picture() { return built(CHARANIM_EXAMPLE_PICTURE); }
+
+std::optional<fs::path> wizard_picture() { return built(CHARANIM_WIZARD_PICTURE); }
 
 ScratchDir::ScratchDir() {
   std::string pattern = (fs::temp_directory_path() / "charanim-test-XXXXXX").string();

@@ -21,8 +21,12 @@ std::optional<std::filesystem::path> shared_data();
   if (!var##_opt) GTEST_SKIP() << "../shared/data not found: real-data test skipped"; \
   const std::filesystem::path var = *var##_opt
 
-// The bundled example picture (derived from ImageMagick's wizard: at build time), or nullopt.
+// The bundled example picture (the cartoon drawn from examples/*.mvg at build time), or nullopt.
 std::optional<std::filesystem::path> example_picture();
+
+// The test picture derived from ImageMagick's wizard: at build time (a character on a white
+// page), or nullopt.
+std::optional<std::filesystem::path> wizard_picture();
 
 // A fresh empty folder under the system's temporary folder, removed at destruction.
 class ScratchDir {

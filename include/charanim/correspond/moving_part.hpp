@@ -2,7 +2,8 @@
 // The moving part (DESIGN step 2): the region of the character that key pose B mirrors. The
 // paper mirrors the head of a comic character and keeps the body; `auto` looks for a face with
 // OpenCV's cascade classifiers (frontal and profile faces, from Debian's opencv-data) inside the
-// character and grows it to a head region, else takes the whole character.
+// character and grows it to a head region; failing that (a drawn face is no photographed one)
+// the silhouette above a clear neck; else the whole character.
 
 #include <optional>
 #include <string>
@@ -26,6 +27,9 @@ struct PartOptions {
   double head_height = 1.9;             // head region height, × the face's height
   double head_raise = 0.22;             // head centre above the face centre, × face height
   double feather = 0.08;                // soft edge of the part mask, × the part's short side
+  // No face found: the head is the silhouette above a neck, a row at most this × as wide as the
+  // widest rows above and below it (0 = never; a drawn face is no photographed one)
+  double neck_ratio = 0.3;
   std::optional<std::string> validate() const;
 };
 
@@ -38,6 +42,7 @@ struct MovingPart {
   cv::Rect box;        // bounding box of the part; mirroring is about its vertical centre line
   std::string kind;    // "head", "whole", "rect" or "mask"
   std::string reason;  // why this part was chosen (for the report)
+  bool face = false;   // a head grown from a face the cascades found
 };
 
 // Chooses the part for `image` with character `matte`. Throws Error(usage) for a rectangle or

@@ -249,6 +249,84 @@ TEST(Correspond, MirrorPrealignmentRegistersLargeOrientationPreservingMoves) {
   EXPECT_GT(affine(0, 0) * affine(1, 1) - affine(0, 1) * affine(1, 0), 0.5);
 }
 
+// A drawn figure with no face for the cascades: a round head on a narrow neck over a wide body.
+cv::Mat figure_with_a_neck(int neck_width) {
+  cv::Mat mask(320, 240, CV_8UC1, cv::Scalar(0));
+  cv::circle(mask, {120, 70}, 40, 255, cv::FILLED);
+  cv::rectangle(mask, cv::Rect(120 - neck_width / 2, 100, neck_width, 40), 255, cv::FILLED);
+  cv::rectangle(mask, cv::Rect(70, 140, 100, 150), 255, cv::FILLED);
+  return mask;
+}
+
+TEST(MovingPart, AutoFindsADrawnHeadAboveItsNeck) {
+  const cv::Mat mask = figure_with_a_neck(16);
+  cv::Mat bgr(mask.size(), CV_8UC3, cv::Scalar(230, 200, 150));
+  bgr.setTo(cv::Scalar(60, 90, 200), mask);
+  const MovingPart part = choose_moving_part(Image{bgr, cv::Mat()}, matte_of(mask), {});
+  EXPECT_EQ(part.kind, "head") << part.reason;
+  EXPECT_FALSE(part.face);
+  EXPECT_NEAR(part.box.y, 30, 2);
+  EXPECT_NEAR(part.box.x, 80, 2);
+  EXPECT_NEAR(part.box.width, 81, 3);
+  EXPECT_LE(part.box.br().y, 141) << "the head ends at the neck, above the shoulders";
+  EXPECT_EQ(part.mask.at<std::uint8_t>(250, 120), 0) << "the body is not in the part";
+  // A neck as wide as half the head is no neck: the whole character; and neck_ratio 0 never looks.
+  EXPECT_EQ(choose_moving_part(Image{bgr, cv::Mat()}, matte_of(figure_with_a_neck(44)), {}).kind,
+            "whole");
+  PartOptions never;
+  never.neck_ratio = 0;
+  EXPECT_EQ(choose_moving_part(Image{bgr, cv::Mat()}, matte_of(mask), never).kind, "whole");
+}
+
+TEST(Correspond, MirroredHeadsFeaturesSlideAcrossItAsOneLayout) {
+  // A round drawn head turned to the picture's right: both eyes and the mouth right of its axis
+  // (x = 100). Its mirror has them left of it; the turn carries the layout as a whole, each eye
+  // to the mirror of the other (x 110 → 59, 140 → 89), not to its own twin across the axis.
+  cv::Mat mask(200, 200, CV_8UC1, cv::Scalar(0));
+  cv::circle(mask, {100, 100}, 60, 255, cv::FILLED);
+  cv::Mat bgr(mask.size(), CV_8UC3, cv::Scalar(230, 190, 140));
+  bgr.setTo(cv::Scalar(150, 190, 240), mask);
+  for (const int x : {110, 140}) {
+    cv::circle(bgr, {x, 90}, 9, cv::Scalar(255, 255, 255), cv::FILLED);
+    cv::circle(bgr, {x + 2, 91}, 5, cv::Scalar(40, 30, 30), cv::FILLED);
+  }
+  cv::ellipse(bgr, {125, 128}, {16, 7}, 0, 0, 180, cv::Scalar(40, 30, 120), 3);
+  KeyPoses poses;
+  poses.kind = KeyPoseKind::mirror;
+  poses.a = {bgr.clone(), mask.clone()};
+  poses.part.kind = "head";
+  poses.part.mask = mask.clone();
+  poses.part.box = cv::Rect(40, 40, 121, 121);
+  poses.b = {bgr.clone(), mask.clone()};
+  cv::flip(bgr(poses.part.box), poses.b.bgr(poses.part.box), 1);  // x ↦ 200 − x
+  cv::flip(mask(poses.part.box), poses.b.alpha(poses.part.box), 1);
+
+  auto eye_moves = [&](const CorrespondOptions& o) {
+    const Correspondence corr = correspond(poses, cv::Mat(), cv::Mat(), o);
+    EXPECT_EQ(count_crossing_paths(corr.anchors), 0);
+    std::vector<double> dx;
+    for (Eigen::Index i = 0; i < corr.anchors.size(); ++i) {
+      const Eigen::Vector2d a = corr.anchors.from.row(i).transpose();
+      if (corr.source[static_cast<std::size_t>(i)] != AnchorSource::flow) continue;
+      if ((a - Eigen::Vector2d(110, 90)).norm() > 12 && (a - Eigen::Vector2d(140, 90)).norm() > 12)
+        continue;
+      dx.push_back(corr.anchors.to(i, 0) - a.x());
+    }
+    return dx;
+  };
+  std::vector<double> with = eye_moves({});
+  ASSERT_GE(with.size(), 3u);
+  std::nth_element(with.begin(), with.begin() + with.size() / 2, with.end());
+  EXPECT_NEAR(with[with.size() / 2], -51, 4) << "median move of the flow anchors on the eyes";
+  CorrespondOptions off;
+  off.mirror_interior_shift = false;
+  std::vector<double> without = eye_moves(off);
+  ASSERT_GE(without.size(), 3u);
+  std::nth_element(without.begin(), without.begin() + without.size() / 2, without.end());
+  EXPECT_GT(std::abs(without[without.size() / 2] + 51), 8)
+      << "without the interior pre-alignment the eyes do not travel as one layout";
+}
+
 TEST(Correspond, TwoPicturesOfATranslatedCharacterGiveTheTranslation) {
   test::SyntheticCharacter c = test::make_synthetic_character({260, 220});
   // Texture on the character, so that the dense registration has something to hold on to.
