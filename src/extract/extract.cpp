@@ -200,6 +200,7 @@ cv::Mat quick_grabcut(const cv::Mat& bgr, const cv::Rect& box, int iterations, s
   GrabCutRefineOptions o;
   o.rect_iterations = iterations;
   o.constrain = false;
+  o.hole_fraction = 0;  // the box choice scores GrabCut's own result; the final pass fills holes
   try {
     return grabcut_refine(quick, o);
   } catch (const Error&) {

@@ -143,11 +143,12 @@ TEST(Example, AnimatesToALoopingGifTwiceByteIdentical) {
   EXPECT_TRUE(report["quality"]["ghosting_mid"].is_number());
   EXPECT_GT(report["output"]["bytes"].get<long long>(), 1000);
   // The drawn boy's head is found above his neck (no face cascade fires on a drawing) and turns:
-  // the middle frame ghosts clearly less than a cross-dissolve of the two key poses would.
+  // the middle frame ghosts clearly less than a cross-dissolve of the two key poses would
+  // (0.53; 0.86 when its features are not carried across the face as one layout).
   EXPECT_EQ(report["part"]["kind"], "head");
   const double ratio = report["quality"]["ghosting_mid"].get<double>() /
                        report["quality"]["crossdissolve_ghosting_mid"].get<double>();
-  EXPECT_LT(ratio, 0.85);
+  EXPECT_LT(ratio, 0.65);
 }
 
 TEST(RealData, PortraitsAnimateToPngFrames) {

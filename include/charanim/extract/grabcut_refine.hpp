@@ -33,10 +33,10 @@ struct GrabCutRefineOptions {
   bool init_with_regions = false; // first pass from `likely_fg` inside the box (else the bare box); measured: composites 0.456 → 0.481 mean IoU, off until measured on masks
   double piece_fraction = 0.1;    // a piece of the result joins the largest if ≥ this × its area (1 = largest only)
   double piece_gap = 0.04;        // … and within this share of the long side of the kept pieces
-  // Holes in the result up to this × its area are filled (0 = none). Off: at 0.02 the drawn
-  // cartoon's eye whites come back (IoU 0.971 → 0.985), but the gaps under the wizard's drawing
-  // table fill too and the face drawn on it becomes "the head".
-  double hole_fraction = 0.0;
+  // Holes in the result up to this × its area are filled (0 = none): an eye white as light as
+  // the sky is part of the character, and so is a button like the wall (the drawn cartoon's
+  // IoU 0.971 → 0.985); a gap between an arm and the body is larger and stays open.
+  double hole_fraction = 0.02;
   std::optional<std::string> validate() const;
 };
 

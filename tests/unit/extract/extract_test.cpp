@@ -144,14 +144,18 @@ TEST(Extract, DrawnCartoonIsFoundWhole) {
   }
   cv::Mat truth;
   cv::extractChannel(layer, truth, 3);
-  EXPECT_GE(iou(extract_character(Image{picture, cv::Mat()}).alpha, truth), 0.96);
-  // With hole filling (off by default) the eye whites, as light as the sky, are inside too.
-  ExtractOptions filled;
-  filled.grabcut.hole_fraction = 0.02;
-  const Matte m = extract_character(Image{picture, cv::Mat()}, filled);
+  // Small holes are filled by default: the eye whites, as light as the sky, are inside.
+  const Matte m = extract_character(Image{picture, cv::Mat()});
   EXPECT_GE(iou(m.alpha, truth), 0.98);
-  EXPECT_GE(m.alpha.at<std::uint8_t>(184, 240), 128);
-  EXPECT_GE(m.alpha.at<std::uint8_t>(182, 284), 128);
+  EXPECT_GE(m.alpha.at<std::uint8_t>(184, 225), 128);
+  EXPECT_GE(m.alpha.at<std::uint8_t>(184, 269), 128);
+  // Without it they are holes, and the rest is found as well.
+  ExtractOptions open;
+  open.grabcut.hole_fraction = 0;
+  const Matte holes = extract_character(Image{picture, cv::Mat()}, open);
+  EXPECT_GE(iou(holes.alpha, truth), 0.96);
+  EXPECT_LT(holes.alpha.at<std::uint8_t>(184, 225), 128);
+  EXPECT_LT(holes.alpha.at<std::uint8_t>(184, 269), 128);
 }
 
 TEST(Extract, OverlayHasThePicturesSize) {
