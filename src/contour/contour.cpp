@@ -33,6 +33,15 @@ Contour trace_outer_contour(const cv::Mat& mask, int threshold) {
   return out;
 }
 
+cv::Mat filled_silhouette(const cv::Mat& mask, int threshold) {
+  CHARANIM_ASSERT(mask.type() == CV_8UC1);
+  std::vector<std::vector<cv::Point>> outlines;
+  cv::findContours(mask >= threshold, outlines, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::Mat filled = cv::Mat::zeros(mask.size(), CV_8U);
+  cv::drawContours(filled, outlines, -1, cv::Scalar(255), cv::FILLED);
+  return filled;
+}
+
 double perimeter(const Contour& c) {
   double total = 0;
   const Eigen::Index n = c.rows();

@@ -585,13 +585,8 @@ cv::Mat interior_shift(const KeyPoses& poses, const cv::Mat& grey_a, const cv::M
   const cv::Rect box = poses.part.box;
   const double scale = std::min(1.0, 160.0 / std::max(box.width, box.height));
   auto inside_of = [&](const cv::Mat& alpha, double reach) {  // the part's inside, `reach` deep
-    // Within the silhouette's outer outline: a hole (an eye white taken for background) is
-    // still inside.
-    std::vector<std::vector<cv::Point>> outlines;
-    cv::findContours(alpha >= 128, outlines, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-    cv::Mat filled = cv::Mat::zeros(size, CV_8U);
-    cv::drawContours(filled, outlines, -1, cv::Scalar(255), cv::FILLED);
-    cv::Mat part = (poses.part.mask >= 128) & filled, padded, depth;
+    // Within the silhouette's outer outline: a hole is still inside.
+    cv::Mat part = (poses.part.mask >= 128) & filled_silhouette(alpha), padded, depth;
     cv::copyMakeBorder(part, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
     cv::distanceTransform(padded, depth, cv::DIST_L2, 3);
     return cv::Mat(depth(cv::Rect(1, 1, size.width, size.height)) >= reach);
@@ -610,21 +605,21 @@ cv::Mat interior_shift(const KeyPoses& poses, const cv::Mat& grey_a, const cv::M
   if (cv::countNonZero(da) == 0 || cv::countNonZero(db) == 0) return {};
   const int reach_x = static_cast<int>(0.5 * box.width * scale),
             reach_y = static_cast<int>(0.1 * box.height * scale);
+  // score(t) = Σ_x da(x) · db(x + t), B's detail zero outside the picture: the correlation
+  // of da over B padded by the reach (cv::matchTemplate, TM_CCORR).
+  cv::Mat padded_b, scores;
+  cv::copyMakeBorder(db, padded_b, reach_y, reach_y, reach_x, reach_x, cv::BORDER_CONSTANT,
+                     cv::Scalar(0));
+  cv::matchTemplate(padded_b, da, scores, cv::TM_CCORR);
   double best_score = -1;
   cv::Point best(0, 0);
   for (int ty = -reach_y; ty <= reach_y; ++ty)
     for (int tx = -reach_x; tx <= reach_x; ++tx) {
-      double score = 0;
-      for (int y = std::max(0, -ty); y < std::min(da.rows, da.rows - ty); ++y) {
-        const float* ra = da.ptr<float>(y);
-        const float* rb = db.ptr<float>(y + ty);
-        for (int x = std::max(0, -tx); x < std::min(da.cols, da.cols - tx); ++x)
-          score += ra[x] * rb[x + tx];
-      }
-      // Ties go to the shorter move.
-      if (score > best_score * (1 + 1e-9) ||
-          (score >= best_score && std::hypot(tx, ty) < std::hypot(best.x, best.y))) {
-        best_score = score;
+      const double score = scores.at<float>(ty + reach_y, tx + reach_x);
+      // Ties (to float rounding) go to the shorter move.
+      if (score > best_score * (1 + 1e-5) ||
+          (score >= best_score * (1 - 1e-5) && std::hypot(tx, ty) < std::hypot(best.x, best.y))) {
+        best_score = std::max(best_score, score);
         best = cv::Point(tx, ty);
       }
     }
@@ -635,7 +630,7 @@ cv::Mat interior_shift(const KeyPoses& poses, const cv::Mat& grey_a, const cv::M
   const int n = static_cast<int>(sil_a.rows());
   for (int i = 0; i < n; i += std::max(1, n / 160)) {
     const Eigen::Vector2d a = sil_a.row(i).transpose();
-    const bool still = poses.part.kind != "whole" && at_or_zero(poses.part.mask, a) == 0;
+    const bool still = at_or_zero(poses.part.mask, a) == 0;  // only parts come here
     from.push_back(a);
     const Eigen::Vector2d partner = sil_b.row(dtw[static_cast<std::size_t>(i)]).transpose();
     to.push_back(still ? a : partner);

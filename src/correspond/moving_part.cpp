@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/objdetect.hpp>
 
+#include "charanim/contour/contour.hpp"
 #include "charanim/core/error.hpp"
 #include "charanim/core/options.hpp"
 
@@ -103,11 +104,8 @@ std::vector<cv::Rect> detect_faces(const cv::Mat& grey, const cv::Rect& roi, int
 // qualifies or the head is not between 5 % and 60 % of the character.
 cv::Mat head_above_neck(const cv::Mat& alpha, const cv::Rect& box, double neck_ratio,
                         int* neck_row) {
-  std::vector<std::vector<cv::Point>> outlines;
-  cv::findContours(alpha >= 128, outlines, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-  if (outlines.empty()) return {};
-  cv::Mat filled = cv::Mat::zeros(alpha.size(), CV_8U);
-  cv::drawContours(filled, outlines, -1, cv::Scalar(255), cv::FILLED);
+  const cv::Mat filled = filled_silhouette(alpha);
+  if (cv::countNonZero(filled) == 0) return {};
   const int h = box.height;
   if (h < 20) return {};
   std::vector<int> width(static_cast<std::size_t>(h));

@@ -15,6 +15,10 @@ using Contour = Eigen::MatrixX2d;
 // cv::findContours (pixel centres, no approximation). Empty when the mask is empty.
 Contour trace_outer_contour(const cv::Mat& mask, int threshold = 128);
 
+// `mask` ≥ `threshold` with everything inside its outer outlines filled (CV_8U 0/255): a hole —
+// an eye white taken for background — is inside the silhouette.
+cv::Mat filled_silhouette(const cv::Mat& mask, int threshold = 128);
+
 // Perimeter of a closed contour.
 double perimeter(const Contour& contour);
 

@@ -20,6 +20,21 @@ TEST(Contour, TracesTheLargestPiece) {
   EXPECT_NEAR(perimeter(c), 2 * M_PI * 30, 0.1 * 2 * M_PI * 30);
 }
 
+TEST(Contour, FilledSilhouetteClosesHolesAndOnlyThem) {
+  cv::Mat m = cv::Mat::zeros(100, 100, CV_8UC1);
+  cv::circle(m, {40, 50}, 30, 255, cv::FILLED);
+  cv::circle(m, {40, 50}, 8, 0, cv::FILLED);         // an eye white taken for background
+  cv::rectangle(m, {85, 10}, {95, 20}, 100, cv::FILLED);  // a second piece under the threshold
+  const cv::Mat f = filled_silhouette(m);
+  EXPECT_EQ(f.at<std::uint8_t>(50, 40), 255);
+  EXPECT_EQ(f.at<std::uint8_t>(50, 25), 255);
+  EXPECT_EQ(f.at<std::uint8_t>(50, 80), 0);
+  EXPECT_EQ(f.at<std::uint8_t>(15, 90), 0);
+  cv::Mat disc = cv::Mat::zeros(100, 100, CV_8UC1);
+  cv::circle(disc, {40, 50}, 30, 255, cv::FILLED);
+  EXPECT_LE(cv::countNonZero(f != disc), 0.02 * cv::countNonZero(disc));
+}
+
 TEST(Contour, ResamplesAtEvenArcLength) {
   Contour square(4, 2);
   square << 0, 0, 10, 0, 10, 10, 0, 10;
