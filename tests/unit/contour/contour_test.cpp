@@ -23,7 +23,7 @@ TEST(Contour, TracesTheLargestPiece) {
 TEST(Contour, FilledSilhouetteClosesHolesAndOnlyThem) {
   cv::Mat m = cv::Mat::zeros(100, 100, CV_8UC1);
   cv::circle(m, {40, 50}, 30, 255, cv::FILLED);
-  cv::circle(m, {40, 50}, 8, 0, cv::FILLED);         // an eye white taken for background
+  cv::circle(m, {40, 50}, 8, 0, cv::FILLED);              // an eye white taken for background
   cv::rectangle(m, {85, 10}, {95, 20}, 100, cv::FILLED);  // a second piece under the threshold
   const cv::Mat f = filled_silhouette(m);
   EXPECT_EQ(f.at<std::uint8_t>(50, 40), 255);
