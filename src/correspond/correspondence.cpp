@@ -976,7 +976,7 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
         resample_run(block_samples(bb, result.contours_b), static_cast<int>(pa.size()));
     if (pa.size() < 2 || pb.size() != pa.size()) continue;
     const Similarity sim = fit_similarity(pa, pb, options.max_block_rotation);
-    if (prealigned) {
+    if (prealigned || (mirror && options.mirror_block_flow_filter && !flow_ab.empty())) {
       // A pre-aligned registration has carried the part's layout as a whole (large, smooth
       // moves that DIS alone cannot make); a block that the appearance matching pairs elsewhere
       // (most often with its own mirrored twin, on the far side of that layout) is left out.
@@ -992,7 +992,10 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
       for (int k = 0; k < ba.count; ++k)
         covered[static_cast<std::size_t>(((ba.first + k) % count + count) % count)] = true;
     }
-    if ((sim(ba.position) - ba.position).norm() > 2.0) {
+    // A moved block keeps DIS's flow anchors at a distance (they would pull its samples back);
+    // a pre-aligned registration agrees with every block still kept, and its flow anchors hold
+    // the skin around a moved feature, which else only the silhouette would.
+    if (!prealigned && (sim(ba.position) - ba.position).norm() > 2.0) {
       moved_blocks.emplace_back(ba.position,
                                 options.flow_block_clearance * options.blocks.block_length_px);
     }

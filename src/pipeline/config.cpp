@@ -157,6 +157,7 @@ template <class V> void fields(V& v, CorrespondOptions& o) {
   v("prealign_sigma", o.prealign_sigma);
   v("mirror_interior_shift", o.mirror_interior_shift);
   v("interior_shift_face_heads", o.interior_shift_face_heads);
+  v("mirror_block_flow_filter", o.mirror_block_flow_filter);
   v("interior_margin", o.interior_margin);
   v("ring_distance", o.ring_distance);
   v("ring_spacing", o.ring_spacing);

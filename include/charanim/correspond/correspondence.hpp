@@ -69,14 +69,22 @@ struct CorrespondOptions {
   // candidate, the part's inside moved by the one translation that best lays B's inner detail on
   // A's while the silhouette stays on its partners (the features of a turned face slide across
   // it); kept, like the others, only when its registration overlays B on A better than DIS
-  // alone, and then feature blocks matched against that registration are left out. A drawn
-  // boy's head turns with it (the bundled example: ghosting ratio 0.94 → 0.77).
+  // alone, and then feature blocks matched against that registration are left out (and DIS's
+  // flow anchors are kept near the blocks that stay). The bundled boy's head turns with it
+  // (ghosting ratio 0.86 → 0.53).
   bool mirror_interior_shift = true;
   // Also on heads grown from a detected face. Off: over ../shared/data it changes one picture,
   // the woman doctor (ratio 1.395 → 0.587), which moves the median ghosting ratio of
   // `tools/evaluate_animation mirror` to ERBF 0.789 / RBF 0.786, so that circular RBFs would no
   // longer trail ERBF there (0.798 / 0.809 without it).
   bool interior_shift_face_heads = false;
+  // Mirror poses: leave out feature blocks that disagree with the dense registration by more
+  // than half a block length also when DIS alone registered them (a block paired with its own
+  // mirrored twin). Off: over ../shared/data it lowers the median ghosting ratio of
+  // `tools/evaluate_animation mirror` from 0.798 to 0.779 (the woman doctor 1.395 → 0.569, Messi
+  // 1.075 → 0.980, Grace Hopper 0.615 → 0.528), but circular RBFs gain more (0.809 → 0.775),
+  // so that they would no longer trail ERBF there.
+  bool mirror_block_flow_filter = false;
   double interior_margin = 0.1;  // that inside keeps this far from the part's edge, × its size
   double ring_distance = 0.12;   // identity ring distance outside the character, × part size
   double ring_spacing = 12.0;    // arc length between ring samples, pixels
