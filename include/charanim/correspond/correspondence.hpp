@@ -73,7 +73,8 @@ struct CorrespondOptions {
   // flow anchors are kept near the blocks that stay). The bundled boy's head turns with it
   // (ghosting ratio 0.86 → 0.53).
   bool mirror_interior_shift = true;
-  // Also on heads grown from a detected face. Off: over ../shared/data it changes one picture,
+  // Also on heads grown from a detected face. Off: over ../shared/data (measured before hole
+  // filling was on by default) it changes one picture,
   // the woman doctor (ratio 1.395 → 0.587), which moves the median ghosting ratio of
   // `tools/evaluate_animation mirror` to ERBF 0.789 / RBF 0.786, so that circular RBFs would no
   // longer trail ERBF there (0.798 / 0.809 without it).

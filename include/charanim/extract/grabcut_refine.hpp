@@ -34,8 +34,8 @@ struct GrabCutRefineOptions {
   double piece_fraction = 0.1;    // a piece of the result joins the largest if ≥ this × its area (1 = largest only)
   double piece_gap = 0.04;        // … and within this share of the long side of the kept pieces
   // Holes in the result up to this × its area are filled (0 = none): an eye white as light as
-  // the sky is part of the character, and so is a button like the wall (the drawn cartoon's
-  // IoU 0.971 → 0.985); a gap between an arm and the body is larger and stays open.
+  // the sky is part of the character, and so is a button like the wall (the drawn cartoon:
+  // IoU 0.985, eye whites inside); a gap between an arm and the body is larger and stays open.
   double hole_fraction = 0.02;
   std::optional<std::string> validate() const;
 };
