@@ -4,6 +4,7 @@
 // semi-automatic peer of METRICS.md "Extraction"), and both times in the same run.
 //
 //   evaluate_extraction FOLDER [--cli PATH] [--no-peer] [--only SUBSTRING] [--keep DIR]
+//                       [--config FILE]   (FILE: passed to `charanim extract --config`)
 //
 // IoU = |P ∩ G| / |P ∪ G|, P = matte ≥ 128, G = mask ≥ 128, leaving out pixels marked in
 // NAME.ignore.png when present. Images whose MANIFEST.tsv note (in FOLDER/..) says MULTI-SUBJECT
@@ -113,6 +114,7 @@ int main(int argc, char** argv) {
   std::string folder_arg, only;
   std::string cli = CHARANIM_CLI_PATH;
   std::string keep;
+  std::string config;  // passed to `charanim extract --config`
   bool peer = true;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -120,8 +122,9 @@ int main(int argc, char** argv) {
     else if (a == "--no-peer") peer = false;
     else if (a == "--only" && i + 1 < argc) only = argv[++i];
     else if (a == "--keep" && i + 1 < argc) keep = argv[++i];
+    else if (a == "--config" && i + 1 < argc) config = argv[++i];
     else if (a == "-h" || a == "--help") {
-      std::cout << "usage: evaluate_extraction FOLDER [--cli PATH] [--no-peer] [--only SUBSTRING] [--keep DIR]\n";
+      std::cout << "usage: evaluate_extraction FOLDER [--cli PATH] [--no-peer] [--only SUBSTRING] [--keep DIR] [--config FILE]\n";
       return 0;
     } else if (folder_arg.empty()) folder_arg = a;
     else {
@@ -130,7 +133,7 @@ int main(int argc, char** argv) {
     }
   }
   if (folder_arg.empty()) {
-    std::cerr << "usage: evaluate_extraction FOLDER [--cli PATH] [--no-peer] [--only SUBSTRING] [--keep DIR]\n";
+    std::cerr << "usage: evaluate_extraction FOLDER [--cli PATH] [--no-peer] [--only SUBSTRING] [--keep DIR] [--config FILE]\n";
     return 2;
   }
   const fs::path folder = fs::absolute(folder_arg);
@@ -176,8 +179,10 @@ int main(int argc, char** argv) {
     std::error_code ec;
     fs::remove(matte_path, ec);
     const auto t0 = std::chrono::steady_clock::now();
-    r.exit_code = run({cli, "extract", img.string(), "-o", matte_path.string(), "--report",
-                       report_path.string(), "-q"});
+    std::vector<std::string> args = {cli, "extract", img.string(), "-o", matte_path.string(),
+                                     "--report", report_path.string(), "-q"};
+    if (!config.empty()) args.insert(args.end(), {"--config", config});
+    r.exit_code = run(args);
     r.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     if (r.exit_code == 0) {
       const cv::Mat matte = cv::imread(matte_path.string(), cv::IMREAD_GRAYSCALE);

@@ -10,6 +10,7 @@
 #include "charanim/core/error.hpp"
 #include "charanim/extract/overlay.hpp"
 #include "charanim/io/atomic_file.hpp"
+#include "charanim/pipeline/config.hpp"
 #include "charanim/version.hpp"
 
 namespace charanim::cli {
@@ -20,7 +21,27 @@ CLI::App* setup_extract(CLI::App& app, ExtractCli& cli) {
   cmd->footer(
       "Examples:\n"
       "  charanim extract photo.jpg -o matte.png --overlay overlay.png\n"
-      "  charanim extract photo.jpg -o matte.png --rect 40,20,200,300 --report extract.json");
+      "  charanim extract photo.jpg -o matte.png --rect 40,20,200,300 --report extract.json\n"
+      "  charanim extract photo.jpg -o matte.png --config run.json   # its \"extract\" options");
+  cmd->add_option("--config", cli.config,
+                  "Read the extraction options (the \"extract\" section) from this JSON file, as "
+                  "written by 'animate --save-config'; the file's other sections are checked and "
+                  "not used")
+      ->check(CLI::ExistingFile)
+      ->each([&cli](const std::string& path) {
+        try {
+          AnimateOptions all;
+          all.extract = cli.options;
+          load_config_file(path, all);
+          if (std::optional<std::string> problem = all.extract.validate()) {
+            throw Error(ErrorCode::usage, "'" + path + "': " + *problem);
+          }
+          cli.options = all.extract;
+        } catch (const Error& e) {
+          throw CLI::ValidationError(e.what());  // exit 2 with one line; CLI11 adds "--config: "
+        }
+      })
+      ->group("Input and output");
   cmd->add_option("INPUT", cli.input, "Picture with a character (PNG, JPEG, BMP, TIFF, WebP)")
       ->required()
       ->group("Input and output");

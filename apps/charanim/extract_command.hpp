@@ -17,6 +17,7 @@ struct ExtractCli {
   std::string report;
   std::string rect;
   std::string mask;
+  std::string config;
   bool quiet = false;
   ReadOptions read;
   ExtractOptions options;

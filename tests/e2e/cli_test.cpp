@@ -110,6 +110,43 @@ TEST(Cli, MissingOutputFolderExits3) {
   EXPECT_EQ(test::count_lines(r.err), 1) << r.err;
 }
 
+TEST(Cli, ExtractReadsTheExtractSectionOfAConfig) {
+  test::ScratchDir dir;
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  const std::string in = (dir / "in.png").string();
+  ASSERT_TRUE(cv::imwrite(in, c.bgr));
+  // A config saved by animate, with the box choice turned off in its extract section.
+  const auto saved = run_cli({"animate", in, "-o", (dir / "a.png").string(), "--frames", "2",
+                              "--save-config", (dir / "all.json").string(), "-q"});
+  ASSERT_EQ(saved.exit_code, 0) << saved.err;
+  nlohmann::json config = nlohmann::json::parse(slurp(dir / "all.json"));
+  ASSERT_TRUE(config["extract"]["choose_box"].get<bool>());
+  write_text(dir / "defaults.json", config.dump());
+  config["extract"]["choose_box"] = false;
+  write_text(dir / "no_choice.json", config.dump());
+
+  auto extract = [&](const std::string& name, const std::string& cfg) {
+    std::vector<std::string> args = {"extract", in, "-o", (dir / (name + ".png")).string(),
+                                     "--report", (dir / (name + ".json")).string(), "-q"};
+    if (!cfg.empty()) args.insert(args.end(), {"--config", (dir / cfg).string()});
+    return run_cli(args);
+  };
+  ASSERT_EQ(extract("plain", "").exit_code, 0);
+  ASSERT_EQ(extract("defaults", "defaults.json").exit_code, 0);
+  ASSERT_EQ(extract("no_choice", "no_choice.json").exit_code, 0);
+  EXPECT_EQ(slurp(dir / "plain.png"), slurp(dir / "defaults.png")) << "the saved defaults change nothing";
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "plain.json"))["box_candidates"], 3);
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "no_choice.json"))["box_candidates"], 0);
+
+  config["extract"]["working_size"] = 5;  // out of range: one line naming the file, exit 2
+  write_text(dir / "bad.json", config.dump());
+  const auto bad = extract("bad", "bad.json");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_EQ(test::count_lines(bad.err), 1) << bad.err;
+  EXPECT_NE(bad.err.find("bad.json"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir / "bad.png"));
+}
+
 TEST(Example, AnimatesToALoopingGifTwiceByteIdentical) {
   const auto example = test::example_picture();
   if (!example) GTEST_SKIP() << "example picture not built (ImageMagick's convert missing)";
