@@ -13,24 +13,26 @@
 namespace charanim {
 
 std::optional<std::string> CharacterRegionOptions::validate() const {
-  return first_problem({check_range("regions.min_region_fraction", min_region_fraction, 0.0, 0.5),
-                        check_range("regions.border_clusters", border_clusters, 1, 64),
-                        check_range("regions.border_band", border_band, 0.001, 0.25),
-                        check_range("regions.colour_sigma", colour_sigma, 0.1, 500.0),
-                        check_range("regions.colour_weight", colour_weight, 0.0, 1.0),
-                        check_range("regions.saliency_weight", saliency_weight, 0.0, 1.0),
-                        check_range("regions.centre_sigma", centre_sigma, 0.01, 10.0),
-                        check_range("regions.select_ratio", select_ratio, 0.0, 1.0),
-                        check_range("regions.min_score", min_score, 0.0, 1.0),
-                        check_range("regions.min_candidate_fraction", min_candidate_fraction, 0.0, 0.5),
-                        check_range("regions.link_distance", link_distance, 0.0, 0.5),
-                        check_range("regions.phase_contact", phase_contact, 0.0, 100.0),
-                        check_range("regions.side_contact", side_contact, 0.0, 100.0),
-                        check_range("regions.background_contact", background_contact, 0.0, 100.0),
-                        check_range("regions.contact_sigma", contact_sigma, 0.01, 100.0),
-                        check_range("regions.geodesic_sigma", geodesic_sigma, 0.1, 1000.0),
-                        check_range("regions.geodesic_clip", geodesic_clip, 0.0, 1000.0),
-                        check_range("regions.contrast_spatial_sigma", contrast_spatial_sigma, 0.01, 10.0)});
+  return first_problem(
+      {check_range("regions.min_region_fraction", min_region_fraction, 0.0, 0.5),
+       check_range("regions.border_clusters", border_clusters, 1, 64),
+       check_range("regions.border_band", border_band, 0.001, 0.25),
+       check_range("regions.colour_sigma", colour_sigma, 0.1, 500.0),
+       check_range("regions.colour_weight", colour_weight, 0.0, 1.0),
+       check_range("regions.saliency_weight", saliency_weight, 0.0, 1.0),
+       check_range("regions.centre_sigma", centre_sigma, 0.01, 10.0),
+       check_range("regions.select_ratio", select_ratio, 0.0, 1.0),
+       check_range("regions.strict_select_ratio", strict_select_ratio, 0.0, 1.0),
+       check_range("regions.min_score", min_score, 0.0, 1.0),
+       check_range("regions.min_candidate_fraction", min_candidate_fraction, 0.0, 0.5),
+       check_range("regions.link_distance", link_distance, 0.0, 0.5),
+       check_range("regions.phase_contact", phase_contact, 0.0, 100.0),
+       check_range("regions.side_contact", side_contact, 0.0, 100.0),
+       check_range("regions.background_contact", background_contact, 0.0, 100.0),
+       check_range("regions.contact_sigma", contact_sigma, 0.01, 100.0),
+       check_range("regions.geodesic_sigma", geodesic_sigma, 0.1, 1000.0),
+       check_range("regions.geodesic_clip", geodesic_clip, 0.0, 1000.0),
+       check_range("regions.contrast_spatial_sigma", contrast_spatial_sigma, 0.01, 10.0)});
 }
 
 namespace {
@@ -282,38 +284,53 @@ CharacterRegions find_character_regions(const cv::Mat& bgr, const cv::Mat& phase
   }
 
   // 4. Candidates, linked into groups; the best group is the character.
-  cv::Mat candidates(bgr.size(), CV_8U, cv::Scalar(0));
-  std::vector<int> candidate_labels;
-  for (const RegionInfo& r : out.info) {
-    if (r.background || r.score < o.min_score || r.score < o.select_ratio * best) continue;
-    if (r.area < o.min_candidate_fraction * static_cast<double>(bgr.total())) continue;
-    candidates.setTo(255, out.components == r.label);
-    candidate_labels.push_back(r.label);
-  }
-  out.character = cv::Mat(bgr.size(), CV_8U, cv::Scalar(0));
-  if (candidate_labels.empty()) return out;
   const int link = std::max(1, static_cast<int>(std::lround(o.link_distance * std::max(W, H))));
-  cv::Mat linked;
-  cv::dilate(candidates, linked,
-             cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * link + 1, 2 * link + 1)));
-  cv::Mat groups;
-  const int ng = cv::connectedComponents(linked, groups, 8, CV_32S);
-  std::vector<double> group_mass(ng, 0.0);
+  const cv::Mat link_kernel =
+      cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * link + 1, 2 * link + 1));
   std::vector<int> group_of(n + 1, 0);
-  for (int label : candidate_labels) {
-    const RegionInfo& r = out.info[label - 1];
-    // Any pixel of the region gives its group (the dilation keeps a region inside one group).
-    cv::Point any;
-    cv::Mat m = out.components(r.box) == label;
-    std::vector<cv::Point> pts;
-    cv::findNonZero(m, pts);
-    any = pts.front() + r.box.tl();
-    group_of[label] = groups.at<int>(any);
-    group_mass[group_of[label]] += r.score * r.area;  // prefers the large, central, distinct group
-  }
-  const int chosen = static_cast<int>(std::max_element(group_mass.begin(), group_mass.end()) - group_mass.begin());
-  for (int label : candidate_labels) {
-    if (group_of[label] != chosen) continue;
+  // The labels of the best group among the regions scoring at least `ratio` × the best score.
+  auto choose_group = [&](double ratio) {
+    cv::Mat candidates(bgr.size(), CV_8U, cv::Scalar(0));
+    std::vector<int> candidate_labels;
+    for (const RegionInfo& r : out.info) {
+      if (r.background || r.score < o.min_score || r.score < ratio * best) continue;
+      if (r.area < o.min_candidate_fraction * static_cast<double>(bgr.total())) continue;
+      candidates.setTo(255, out.components == r.label);
+      candidate_labels.push_back(r.label);
+    }
+    if (candidate_labels.empty()) return candidate_labels;
+    cv::Mat linked, groups;
+    cv::dilate(candidates, linked, link_kernel);
+    const int ng = cv::connectedComponents(linked, groups, 8, CV_32S);
+    std::vector<double> group_mass(ng, 0.0);
+    for (int label : candidate_labels) {
+      const RegionInfo& r = out.info[label - 1];
+      // Any pixel of the region gives its group (the dilation keeps a region inside one group).
+      std::vector<cv::Point> pts;
+      cv::findNonZero(out.components(r.box) == label, pts);
+      group_of[label] = groups.at<int>(pts.front() + r.box.tl());
+      group_mass[group_of[label]] +=
+          r.score * r.area;  // prefers the large, central, distinct group
+    }
+    const int chosen = static_cast<int>(std::max_element(group_mass.begin(), group_mass.end()) -
+                                        group_mass.begin());
+    std::vector<int> members;
+    for (int label : candidate_labels)
+      if (group_of[label] == chosen) members.push_back(label);
+    return members;
+  };
+  auto box_of = [&](const std::vector<int>& labels) {
+    cv::Rect box;
+    for (int label : labels)
+      box = box.area() ? box | out.info[label - 1].box : out.info[label - 1].box;
+    return box;
+  };
+  out.character = cv::Mat(bgr.size(), CV_8U, cv::Scalar(0));
+  const std::vector<int> strict = choose_group(o.strict_select_ratio);
+  out.strict_box = box_of(strict);
+  const std::vector<int> members = choose_group(o.select_ratio);
+  if (members.empty()) return out;
+  for (int label : members) {
     out.info[label - 1].character = true;
     out.character.setTo(255, out.components == label);
   }

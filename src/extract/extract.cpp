@@ -3,10 +3,13 @@
 #include <algorithm>
 #include <chrono>
 #include <climits>
-#include <exception>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
 #include <limits>
+#include <mutex>
 #include <sstream>
+#include <utility>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -124,19 +127,33 @@ cv::Mat nearest(const cv::Mat& m, cv::Size size) {
 //    channel: 0 = no colour in common, 1 = the same distribution);
 //  - the share of the picture's frame the character covers (a character is framed by
 //    background; a matte that runs along the frame has taken the background in);
-//  - the share of the picture left outside the matte in colours the frame does not have
-//    (something that is not background was left out: a matte of half the character);
+//  - the share of the picture left outside the matte in colours the frame does not have, and
+//    either the matte has too or that lie next to the matte (within kNearShare of the long
+//    side): a part of the character was left out, a matte of half of it. Colours of neither
+//    the frame nor the matte, away from the matte, do not count: the bulk of a second distinct
+//    thing in the picture (a lit rock face behind the character) is not the character's
+//    missing half, but a head in colours of its own, cut off just above the shoulders, is.
 //  - the share of the box's sides inside the picture that the character runs along (the box
 //    cut the character).
 double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
+  constexpr double kRareShare = 0.002;  // a colour bin holding less than this share is absent
+  constexpr double kMinCharacterShare = 0.05;  // a matte smaller than this share of the picture
+  constexpr double kNearShare = 0.05;          // "next to the matte", share of the long side
   const int W = bgr.cols, H = bgr.rows;
   const int band = std::max(1, static_cast<int>(std::lround(0.03 * std::min(W, H))));
-  std::vector<double> in(512, 0.0), out(512, 0.0), frame_colours(512, 0.0);
+  std::vector<double> in(512, 0.0), out(512, 0.0), out_near(512, 0.0), frame_colours(512, 0.0);
   double n_in = 0, n_out = 0, n_band = 0;
+  // Within this distance of the matte, left-out pixels count whatever their colour.
+  const int near_radius = std::max(1, static_cast<int>(std::lround(kNearShare * std::max(W, H))));
+  cv::Mat near;
+  cv::dilate(
+      fg, near,
+      cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * near_radius + 1, 2 * near_radius + 1}));
   auto bin_of = [](const cv::Vec3b& c) { return (c[0] >> 5) * 64 + (c[1] >> 5) * 8 + (c[2] >> 5); };
   for (int y = 0; y < H; ++y) {
     const cv::Vec3b* p = bgr.ptr<cv::Vec3b>(y);
     const std::uint8_t* m = fg.ptr<std::uint8_t>(y);
+    const std::uint8_t* nr = near.ptr<std::uint8_t>(y);
     for (int x = 0; x < W; ++x) {
       const int bin = bin_of(p[x]);
       if (m[x]) {
@@ -145,6 +162,7 @@ double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
       } else {
         out[bin] += 1;
         n_out += 1;
+        if (nr[x]) out_near[bin] += 1;
       }
       if (x < band || y < band || x >= W - band || y >= H - band) {
         frame_colours[bin] += 1;
@@ -152,12 +170,17 @@ double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
       }
     }
   }
-  // A speck is not a character (and its few colours would overlap nothing).
-  if (n_in < 0.01 * W * H || n_out == 0) return -std::numeric_limits<double>::infinity();
+  // A speck is not a character (and its few colours would overlap nothing). Measured on
+  // masks/ and composites/ with the stricter regions' box among the candidates: a minimum of 1 %
+  // lets a patch of one colour (a shirt, a cushion) win; 3 % and 8 % are each worse than 5 % on
+  // masks/.
+  if (n_in < kMinCharacterShare * W * H || n_out == 0)
+    return -std::numeric_limits<double>::infinity();
   double overlap = 0, left_out = 0;
   for (int k = 0; k < 512; ++k) {
     overlap += std::min(in[k] / n_in, out[k] / n_out);
-    if (frame_colours[k] < 0.002 * n_band) left_out += out[k];
+    if (frame_colours[k] < kRareShare * n_band)
+      left_out += in[k] >= kRareShare * n_in ? out[k] : out_near[k];
   }
   double frame = 0;
   for (int x = 0; x < W; ++x)
@@ -297,7 +320,8 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
 
   // 1–2. Chan–Vese regions and the character among them, at region_size. With no hint, the
   // boxes GrabCut may start from are tried at choice_size at the same time: the two centred
-  // boxes on one thread while the other finds the regions and then tries their box.
+  // boxes on one thread while the other finds the regions, then the regions' two boxes one on
+  // each thread.
   const double rs = std::min(1.0, static_cast<double>(options.region_size) / long_side);
   const cv::Mat small = resized(image.bgr, rs);
   const bool choosing = !options.hint_rect && options.hint_mask.empty() && options.choose_box;
@@ -311,22 +335,63 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
       1, static_cast<int>(std::lround(options.box_padding * std::max(qsize.width, qsize.height))));
   const int quick_iterations = options.grabcut.rect_iterations;
   CharacterRegions regions;
-  std::vector<Candidate> candidates(choosing ? 3 : 0);  // the regions' box, then the centred ones
+  std::vector<Candidate> candidates(
+      choosing ? 4 : 0);  // the regions' box, the centred ones, the strict regions' box
+  // The candidate boxes as jobs for both threads: the centred ones at once, the regions' two
+  // when the regions are found; whichever thread is free takes the next one. A thread waits
+  // only while the regions are being found on the other; cv::parallel_for_ hands out its
+  // stripes in order, so a single thread (nested or serial run) finds the regions first and
+  // never waits.
+  std::mutex jobs_mutex;
+  std::condition_variable jobs_ready;
+  std::vector<std::pair<int, cv::Rect>> jobs;  // candidate index, box at choice_size
+  if (choosing) {
+    jobs.emplace_back(1, centred_box(qsize, 0.03));
+    jobs.emplace_back(2, centred_box(qsize, 0.15));
+  }
+  bool regions_known = false;
+  auto work = [&] {
+    for (;;) {
+      std::pair<int, cv::Rect> job;
+      {
+        std::unique_lock<std::mutex> lock(jobs_mutex);
+        jobs_ready.wait(lock, [&] { return !jobs.empty() || regions_known; });
+        if (jobs.empty()) return;
+        job = jobs.front();  // in order: the largest box, which costs most, starts first
+        jobs.erase(jobs.begin());
+      }
+      candidates[job.first] = try_box(quick, job.second, quick_iterations, options.seed);
+    }
+  };
+  auto regions_known_now = [&] {
+    {
+      std::lock_guard<std::mutex> lock(jobs_mutex);
+      regions_known = true;
+    }
+    jobs_ready.notify_all();
+  };
   side_by_side(
       [&] {
-        SeededRng task_rng(options.seed);  // this task's thread: k-means of the region choice
-        const cv::Mat phases = chan_vese_phases(chan_vese_data(small), options.chan_vese, options.split_depth);
-        regions = find_character_regions(small, phases, options.regions);
-        if (choosing && regions.box.area() > 0) {
-          candidates[0] = try_box(quick, padded(scale_rect(regions.box, cs / rs, qsize), qpad, qsize),
-                                  quick_iterations, options.seed);
+        try {
+          SeededRng task_rng(options.seed);  // this task's thread: k-means of the region choice
+          const cv::Mat phases =
+              chan_vese_phases(chan_vese_data(small), options.chan_vese, options.split_depth);
+          regions = find_character_regions(small, phases, options.regions);
+        } catch (...) {
+          regions_known_now();  // the other thread must not wait for boxes that never come
+          throw;
         }
+        if (choosing && regions.box.area() > 0) {
+          std::lock_guard<std::mutex> lock(jobs_mutex);
+          jobs.emplace_back(0, padded(scale_rect(regions.box, cs / rs, qsize), qpad, qsize));
+          if (regions.strict_box.area() > 0 && regions.strict_box != regions.box)
+            jobs.emplace_back(3,
+                              padded(scale_rect(regions.strict_box, cs / rs, qsize), qpad, qsize));
+        }
+        regions_known_now();
+        work();
       },
-      [&] {
-        if (!choosing) return;
-        candidates[1] = try_box(quick, centred_box(qsize, 0.03), quick_iterations, options.seed);
-        candidates[2] = try_box(quick, centred_box(qsize, 0.15), quick_iterations, options.seed);
-      });
+      work);
   summary.phases = 1 << options.split_depth;
   summary.regions = static_cast<int>(regions.info.size());
   for (const RegionInfo& r : regions.info) summary.character_regions += r.character ? 1 : 0;
@@ -375,12 +440,15 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
         // quick GrabCut's character starts the first pass, and background regions stay definite
         // background only away from it.
         gc.box = padded(scale_rect(chosen.box, ws / cs, wsize), pad, wsize);
+        // The stricter regions' box may leave out a part of the character that the looser
+        // one holds; GrabCut may take it back inside the looser box.
+        if (best == 3) gc.box |= padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
         gc.likely_fg = nearest(chosen.fg, wsize);
         gc.sure_fg = gc.likely_fg & nearest(regions.character, wsize);
         cv::Mat near_fg;
         cv::dilate(gc.likely_fg, near_fg, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
         gc.sure_bg = nearest(regions.background, wsize) & ~near_fg;
-        summary.box_from = "centred";
+        summary.box_from = best == 3 ? "strict-regions" : "centred";
       } else {
         summary.box_from = "regions";
       }

@@ -54,6 +54,7 @@ template <class V> void fields(V& v, CharacterRegionOptions& o) {
   v("saliency_weight", o.saliency_weight);
   v("centre_sigma", o.centre_sigma);
   v("select_ratio", o.select_ratio);
+  v("strict_select_ratio", o.strict_select_ratio);
   v("min_score", o.min_score);
   v("link_distance", o.link_distance);
   v("min_candidate_fraction", o.min_candidate_fraction);

@@ -27,6 +27,10 @@
 //     whose area is at least `min_candidate_fraction`, are candidates. Candidates within
 //     `link_distance` of each other are joined; the joined group with the largest score × area
 //     (the large central component) is the character. Its bounding box, padded, starts GrabCut.
+//  5. The same choice with `strict_select_ratio` gives `strict_box`: on a picture with a second
+//     distinct thing beside the character (a lit rock face behind a pasted cartoon) the loose
+//     choice takes both in, the strict one only the most character-like regions. The box choice
+//     (extract.hpp) tries both boxes and keeps the one whose quick GrabCut separates best.
 
 #include <optional>
 #include <string>
@@ -45,6 +49,7 @@ struct CharacterRegionOptions {
   double saliency_weight = 0.25;       // w_s
   double centre_sigma = 0.35;          // σ of the centre prior, as a share of width / height
   double select_ratio = 0.45;          // candidate: score ≥ this × the best score
+  double strict_select_ratio = 0.65;   // the same choice, this ratio: one more candidate box
   double min_score = 0.2;              // candidate: score ≥ this
   double min_candidate_fraction = 0.003; // candidate: area ≥ this share of the picture
   double link_distance = 0.015;        // candidates nearer than this share of the long side join
@@ -76,6 +81,7 @@ struct CharacterRegions {
   cv::Mat character;              // CV_8U, 255 on the chosen regions
   cv::Mat background;             // CV_8U, 255 on the background regions
   cv::Rect box;                   // bounding box of `character` (empty: none found)
+  cv::Rect strict_box;            // the same rule with `strict_select_ratio` (empty: none)
   int background_phase = 0;       // the phase that dominates the border
 };
 

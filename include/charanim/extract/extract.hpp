@@ -5,7 +5,8 @@
 //  2. The character regions (character_regions.hpp): background = the phase that dominates the
 //     border; the character = the best-scoring group of the other regions. Their box starts
 //     GrabCut with no user input — or, with `choose_box`, one of a few candidate boxes (the
-//     regions' box and boxes centred in the frame), each tried with a quick GrabCut on a
+//     regions' box, the stricter regions' box and two boxes centred in the frame; a matte under
+//     5 % of the picture is no candidate), each tried with a quick GrabCut on a
 //     small copy (`choice_size`); the one whose character and background are most distinct in
 //     colour and whose character touches the frame least is kept (`box_score` in extract.cpp).
 //     The centred boxes are tried on a second thread while the regions are found.
@@ -39,7 +40,8 @@ struct ExtractSummary {
   int character_regions = 0;   // regions chosen as the character
   cv::Rect working_box;        // the box that started GrabCut, at full size
   int box_candidates = 0;      // boxes tried (choose_box), 0 when only the regions' box was used
-  std::string box_from;        // "regions" or "centred": which candidate won (empty: no choice)
+  std::string box_from;        // which candidate won (empty: no choice): "regions",
+                               // "strict-regions" or "centred"
   double regions_ms = 0;       // Chan–Vese + region choice, side by side with the box candidates' quick GrabCuts
   double grabcut_ms = 0;       // the working-size GrabCut (and its first pass when no box choice ran)
   double refine_ms = 0;        // full-size upsampling and soft alpha

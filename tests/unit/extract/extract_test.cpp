@@ -158,6 +158,36 @@ TEST(Extract, DrawnCartoonIsFoundWhole) {
   EXPECT_LT(holes.alpha.at<std::uint8_t>(184, 269), 128);
 }
 
+// Real pictures (../shared/data) where the box choice decides. A cartoon pasted in front of a
+// lit rock face: the regions take the rock in with the man. The box choice keeps a matte of him
+// alone, because the rock's colours, neither the frame's nor his and mostly away from him, are
+// not counted as his missing half (0.29 when they were).
+TEST(Extract, PastedCartoonIsFoundWithoutTheRockBehindIt) {
+  CHARANIM_REQUIRE_SHARED_DATA(data);
+  const std::string name = "composites/composite_openclipart_man_01";
+  const cv::Mat picture = cv::imread((data / (name + ".jpg")).string(), cv::IMREAD_COLOR);
+  const cv::Mat truth = cv::imread((data / (name + ".mask.png")).string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(picture.empty());
+  ASSERT_FALSE(truth.empty());
+  const Matte m = extract_character(Image{picture, cv::Mat()});
+  EXPECT_GE(iou(m.alpha, truth), 0.7);
+}
+
+// A scarecrow on a plain wall: his hat and face, in colours of their own, are a few pixels
+// above his collar. The regions' box leaves them out; the colours left out next to the matte
+// count as his missing part, so a box that holds the head wins (0.77 when they did not).
+TEST(Extract, AHeadInColoursOfItsOwnIsKept) {
+  CHARANIM_REQUIRE_SHARED_DATA(data);
+  const std::string name = "twopose/tuxpaint_scarecrow.A";
+  const cv::Mat picture = cv::imread((data / (name + ".png")).string(), cv::IMREAD_COLOR);
+  const cv::Mat truth = cv::imread((data / (name + ".mask.png")).string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(picture.empty());
+  ASSERT_FALSE(truth.empty());
+  const Matte m = extract_character(Image{picture, cv::Mat()});
+  EXPECT_GE(iou(m.alpha, truth), 0.93);
+  EXPECT_GE(m.alpha.at<std::uint8_t>(100, 270), 128) << "his face";
+}
+
 TEST(Extract, OverlayHasThePicturesSize) {
   const test::SyntheticCharacter c = test::make_synthetic_character();
   const Image image{c.bgr, cv::Mat()};
