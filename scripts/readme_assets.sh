@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates what README.md shows from the built tool: the frame strips of the bundled example
-# and of the Mona Lisa, the inspect pictures of both (docs/images/) and the help text between the
-# <!-- help:begin/end --> markers.
+# and of the Mona Lisa, the extraction overlays, the inspect pictures of both (docs/images/) and
+# the help text between the <!-- help:begin/end --> markers.
 # Usage: scripts/readme_assets.sh   (after scripts/setup.sh)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -22,6 +22,20 @@ if [ -f "$mona" ]; then
 else
   echo "readme_assets: $mona not found: docs/images/mona_lisa_strip.png left as it is" >&2
 fi
+
+# What the extraction finds (charanim extract --overlay): regions, box and matte outline, on the
+# bundled example and on two pictures from ../shared/data (public domain, CC0).
+build/charanim extract build/example/cartoon.png -o "$tmp/matte.png" --overlay "$tmp/o.png" -q
+convert "$tmp/o.png" -resize 50% docs/images/extract_overlay_cartoon.png
+for pair in "painting_mona-lisa.jpg:extract_overlay_monalisa.png" "skimage_chelsea.png:extract_overlay_chelsea.png"; do
+  src=../shared/data/portraits/${pair%%:*}
+  if [ -f "$src" ]; then
+    build/charanim extract "$src" -o "$tmp/matte.png" --overlay "$tmp/o.png" -q
+    convert "$tmp/o.png" -resize 360x360 docs/images/${pair##*:}
+  else
+    echo "readme_assets: $src not found: docs/images/${pair##*:} left as it is" >&2
+  fi
+done
 
 # What the correspondence stage sees (charanim inspect): matched feature blocks and the anchors.
 mkdir -p "$tmp/inspect"
