@@ -357,7 +357,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
         std::unique_lock<std::mutex> lock(jobs_mutex);
         jobs_ready.wait(lock, [&] { return !jobs.empty() || regions_known; });
         if (jobs.empty()) return;
-        job = jobs.front();  // in order: the largest box, which costs most, starts first
+        job = jobs.front();  // in the order given: the 3 % centred box first, from the start
         jobs.erase(jobs.begin());
       }
       candidates[job.first] = try_box(quick, job.second, quick_iterations, options.seed);
