@@ -116,6 +116,7 @@ int run_extract(ExtractCli& cli) {
         {"working_box", rect(s.working_box)},
         {"box_from", s.box_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.box_from)},
         {"box_candidates", s.box_candidates},
+        {"final_pass_ahead", s.final_pass_ahead},
         {"area", cv::countNonZero(matte.alpha >= 128)},
         {"phases", s.phases},
         {"regions", s.regions},

@@ -1,6 +1,7 @@
 #include "charanim/extract/extract.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <climits>
 #include <cmath>
@@ -8,6 +9,7 @@
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <utility>
 #include <vector>
@@ -334,9 +336,55 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   const int qpad = std::max(
       1, static_cast<int>(std::lround(options.box_padding * std::max(qsize.width, qsize.height))));
   const int quick_iterations = options.grabcut.rect_iterations;
+  // The working-size picture of step 3, made now: the final pass may start before the choice
+  // is complete (below).
+  const double ws = std::min(1.0, static_cast<double>(options.working_size) / long_side);
+  const cv::Mat working = resized(image.bgr, ws);
+  const cv::Size wsize = working.size();
+  const int pad = std::max(
+      2, static_cast<int>(std::lround(options.box_padding * std::max(wsize.width, wsize.height))));
   CharacterRegions regions;
   std::vector<Candidate> candidates(
       choosing ? 4 : 0);  // the regions' box, the centred ones, the strict regions' box
+  // The constrained pass's input when candidate `best` has won the box choice (3 below), and
+  // which kind of box that was.
+  auto chosen_input = [&](std::size_t best, std::string& box_from) {
+    GrabCutInput in;
+    in.bgr = working;
+    in.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
+    in.sure_fg = nearest(regions.character, wsize);
+    in.sure_bg = nearest(regions.background, wsize);
+    // The first pass's seeds, used only with GrabCutRefineOptions::init_with_regions.
+    in.likely_fg = nearest(regions.character, wsize);
+    const Candidate& chosen = candidates[best];
+    if (options.coarse_first_pass && std::isfinite(chosen.score))
+      in.coarse_fg = chosen.fg;  // its first pass
+    box_from = "regions";
+    if (!chosen.fg.empty() && best != 0) {
+      // Another box won: the regions chosen as the character are not trusted as seeds; the
+      // quick GrabCut's character starts the first pass, and background regions stay definite
+      // background only away from it.
+      in.box = padded(scale_rect(chosen.box, ws / cs, wsize), pad, wsize);
+      // The stricter regions' box may leave out a part of the character that the looser
+      // one holds; GrabCut may take it back inside the looser box.
+      if (best == 3) in.box |= padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
+      in.likely_fg = nearest(chosen.fg, wsize);
+      in.sure_fg = in.likely_fg & nearest(regions.character, wsize);
+      cv::Mat near_fg;
+      cv::dilate(in.likely_fg, near_fg, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+      in.sure_bg = nearest(regions.background, wsize) & ~near_fg;
+      box_from = best == 3 ? "strict-regions" : "centred";
+    }
+    return in;
+  };
+  // The best box among `candidates` by box_score, the earlier one on ties (the regions' box
+  // first), over those marked in `among`.
+  auto best_of = [&](const std::vector<bool>& among) {
+    std::size_t best = 0;
+    for (std::size_t i = 1; i < candidates.size(); ++i)
+      if (among[i] && (!among[best] || candidates[i].score > candidates[best].score)) best = i;
+    return best;
+  };
   // The candidate boxes as jobs for both threads: the centred ones at once, the regions' two
   // when the regions are found; whichever thread is free takes the next one. A thread waits
   // only while the regions are being found on the other; cv::parallel_for_ hands out its
@@ -350,17 +398,65 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     jobs.emplace_back(2, centred_box(qsize, 0.15));
   }
   bool regions_known = false;
+  std::vector<bool> done(candidates.size(), true);  // false while a queued candidate is unscored
+  for (const auto& job : jobs) done[static_cast<std::size_t>(job.first)] = false;
+  int running = 0;  // candidates being scored now
+  // The final pass run ahead. A thread with no box left to try while the other still scores
+  // one runs the constrained pass (3 below) for the best box so far; when the last box is
+  // scored and has beaten that one, the thread that scored it runs the pass for it at once,
+  // beside the first. The pass whose box won is used (its result depends only on its input and
+  // the seed), so the matte is the one the pass after the choice would give.
+  struct Ahead {
+    std::size_t best = 0;
+    cv::Mat hard;
+    std::exception_ptr failure;
+    double ms = 0;
+  };
+  std::array<Ahead, 2> ahead;
+  int n_ahead = 0;  // passes started ahead
+  auto run_ahead = [&](Ahead& a) {
+    const auto t = Clock::now();
+    std::string box_from;
+    try {
+      SeededRng ahead_rng(options.seed);  // as the pass on the calling thread below
+      a.hard = grabcut_refine(chosen_input(a.best, box_from), options.grabcut);
+    } catch (...) {
+      a.failure = std::current_exception();
+    }
+    a.ms = ms_since(t);
+  };
   auto work = [&] {
     for (;;) {
       std::pair<int, cv::Rect> job;
       {
         std::unique_lock<std::mutex> lock(jobs_mutex);
         jobs_ready.wait(lock, [&] { return !jobs.empty() || regions_known; });
-        if (jobs.empty()) return;
+        if (jobs.empty()) {
+          if (n_ahead > 0 || running == 0 || regions.box.area() == 0) return;
+          Ahead& a = ahead[static_cast<std::size_t>(n_ahead++)];
+          a.best = best_of(done);
+          lock.unlock();
+          run_ahead(a);
+          return;
+        }
         job = jobs.front();  // in the order given: the 3 % centred box first, from the start
         jobs.erase(jobs.begin());
+        ++running;
       }
-      candidates[job.first] = try_box(quick, job.second, quick_iterations, options.seed);
+      Candidate c = try_box(quick, job.second, quick_iterations, options.seed);
+      std::unique_lock<std::mutex> lock(jobs_mutex);
+      candidates[static_cast<std::size_t>(job.first)] = std::move(c);
+      done[static_cast<std::size_t>(job.first)] = true;
+      --running;
+      if (n_ahead == 1 && running == 0 && jobs.empty() && regions_known) {
+        const std::size_t best = best_of(done);  // every box is scored: the winner
+        if (best != ahead[0].best) {
+          Ahead& a = ahead[static_cast<std::size_t>(n_ahead++)];
+          a.best = best;
+          lock.unlock();
+          run_ahead(a);
+        }
+      }
     }
   };
   auto regions_known_now = [&] {
@@ -384,9 +480,12 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
         if (choosing && regions.box.area() > 0) {
           std::lock_guard<std::mutex> lock(jobs_mutex);
           jobs.emplace_back(0, padded(scale_rect(regions.box, cs / rs, qsize), qpad, qsize));
-          if (regions.strict_box.area() > 0 && regions.strict_box != regions.box)
+          done[0] = false;
+          if (regions.strict_box.area() > 0 && regions.strict_box != regions.box) {
             jobs.emplace_back(3,
                               padded(scale_rect(regions.strict_box, cs / rs, qsize), qpad, qsize));
+            done[3] = false;
+          }
         }
         regions_known_now();
         work();
@@ -399,11 +498,9 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
 
   // 3. GrabCut from the box, then with the region constraints, at working_size.
   const auto t1 = Clock::now();
-  const double ws = std::min(1.0, static_cast<double>(options.working_size) / long_side);
   GrabCutInput gc;
-  gc.bgr = resized(image.bgr, ws);
-  const cv::Size wsize = gc.bgr.size();
-  const int pad = std::max(2, static_cast<int>(std::lround(options.box_padding * std::max(wsize.width, wsize.height))));
+  gc.bgr = working;
+  std::optional<std::size_t> won;  // the box choice's winner
   if (options.hint_rect) {
     gc.box = scale_rect(*options.hint_rect & frame, ws, wsize);
     gc.sure_bg = nearest(regions.background, wsize);
@@ -422,36 +519,15 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
       throw Error(ErrorCode::nothing_to_animate,
                   "no character found: nothing in the picture stands out from its border");
     }
-    gc.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
-    gc.sure_fg = nearest(regions.character, wsize);
-    gc.sure_bg = nearest(regions.background, wsize);
-    // The first pass's seeds, used only with GrabCutRefineOptions::init_with_regions.
-    gc.likely_fg = nearest(regions.character, wsize);
     if (choosing) {
-      // The best box by box_score, the regions' box on ties.
-      std::size_t best = 0;
-      for (std::size_t i = 1; i < candidates.size(); ++i)
-        if (candidates[i].score > candidates[best].score) best = i;
-      const Candidate& chosen = candidates[best];
+      won = best_of(std::vector<bool>(candidates.size(), true));
+      gc = chosen_input(*won, summary.box_from);
       summary.box_candidates = static_cast<int>(candidates.size());
-      if (options.coarse_first_pass && std::isfinite(chosen.score)) gc.coarse_fg = chosen.fg;  // its first pass
-      if (!chosen.fg.empty() && best != 0) {
-        // Another box won: the regions chosen as the character are not trusted as seeds; the
-        // quick GrabCut's character starts the first pass, and background regions stay definite
-        // background only away from it.
-        gc.box = padded(scale_rect(chosen.box, ws / cs, wsize), pad, wsize);
-        // The stricter regions' box may leave out a part of the character that the looser
-        // one holds; GrabCut may take it back inside the looser box.
-        if (best == 3) gc.box |= padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
-        gc.likely_fg = nearest(chosen.fg, wsize);
-        gc.sure_fg = gc.likely_fg & nearest(regions.character, wsize);
-        cv::Mat near_fg;
-        cv::dilate(gc.likely_fg, near_fg, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
-        gc.sure_bg = nearest(regions.background, wsize) & ~near_fg;
-        summary.box_from = best == 3 ? "strict-regions" : "centred";
-      } else {
-        summary.box_from = "regions";
-      }
+    } else {
+      gc.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
+      gc.sure_fg = nearest(regions.character, wsize);
+      gc.sure_bg = nearest(regions.background, wsize);
+      gc.likely_fg = nearest(regions.character, wsize);  // with init_with_regions only
     }
     matte.source = "level-set-grabcut";
   }
@@ -460,9 +536,22 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     gc.coarse_fg = quick_grabcut(quick, scale_rect(gc.box, cs / ws, qsize), quick_iterations, options.seed);
   }
   summary.working_box = scale_rect(gc.box, 1.0 / ws, full);
-  SeededRng pass_rng(options.seed);  // the side-by-side tasks may have used this thread's generator
-  const cv::Mat hard_small = grabcut_refine(gc, options.grabcut);
-  summary.grabcut_ms = ms_since(t1);
+  cv::Mat hard_small;
+  const Ahead* ran_ahead = nullptr;
+  for (int i = 0; won && i < n_ahead; ++i)
+    if (ahead[static_cast<std::size_t>(i)].best == *won)
+      ran_ahead = &ahead[static_cast<std::size_t>(i)];
+  if (ran_ahead) {
+    if (ran_ahead->failure) std::rethrow_exception(ran_ahead->failure);
+    hard_small = ran_ahead->hard;
+    summary.final_pass_ahead = true;
+    summary.grabcut_ms = ran_ahead->ms;
+  } else {
+    SeededRng pass_rng(
+        options.seed);  // the side-by-side tasks may have used this thread's generator
+    hard_small = grabcut_refine(gc, options.grabcut);
+    summary.grabcut_ms = ms_since(t1);
+  }
 
   // 4. Full size: upsample, snap to the picture's edges and soften the boundary.
   const auto t2 = Clock::now();

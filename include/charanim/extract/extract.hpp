@@ -9,7 +9,10 @@
 //     5 % of the picture is no candidate), each tried with a quick GrabCut on a
 //     small copy (`choice_size`); the one whose character and background are most distinct in
 //     colour and whose character touches the frame least is kept (`box_score` in extract.cpp).
-//     The centred boxes are tried on a second thread while the regions are found.
+//     The centred boxes are tried on a second thread while the regions are found; a thread
+//     with no box left to try runs step 3 ahead for the best box so far (and the thread that
+//     scores the last box runs it for that box if it wins), so the matte does not depend on
+//     the number of threads.
 //  3. Constraints (grabcut_refine.hpp): eroded region interiors are definite foreground, the
 //     outside of the box and the background regions definite background; GrabCut runs again
 //     at `working_size`, started from the chosen box's quick GrabCut (coarse-to-fine, with
@@ -44,6 +47,9 @@ struct ExtractSummary {
                                // "strict-regions" or "centred"
   double regions_ms = 0;       // Chan–Vese + region choice, side by side with the box candidates' quick GrabCuts
   double grabcut_ms = 0;       // the working-size GrabCut (and its first pass when no box choice ran)
+  bool final_pass_ahead = false;  // the working-size GrabCut ran during the box choice, on the
+                                  // thread that had no box left to try, for the box that won
+                                  // (then grabcut_ms overlaps regions_ms)
   double refine_ms = 0;        // full-size upsampling and soft alpha
   double total_ms = 0;         // the whole extraction
 };

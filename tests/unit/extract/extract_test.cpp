@@ -1,6 +1,11 @@
 #include "charanim/extract/extract.hpp"
 
+#include <filesystem>
+#include <string>
+#include <utility>
+
 #include <gtest/gtest.h>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -158,19 +163,29 @@ TEST(Extract, DrawnCartoonIsFoundWhole) {
   EXPECT_LT(holes.alpha.at<std::uint8_t>(184, 269), 128);
 }
 
+// A picture of ../shared/data and its true mask (`name` without extension, `ext` the picture's).
+struct Truth {
+  cv::Mat picture, mask;
+};
+Truth load_truth(const std::filesystem::path& data, const std::string& name,
+                 const std::string& ext) {
+  Truth t{cv::imread((data / (name + ext)).string(), cv::IMREAD_COLOR),
+          cv::imread((data / (name + ".mask.png")).string(), cv::IMREAD_GRAYSCALE)};
+  EXPECT_FALSE(t.picture.empty()) << name;
+  EXPECT_FALSE(t.mask.empty()) << name;
+  return t;
+}
+
 // Real pictures (../shared/data) where the box choice decides. A cartoon pasted in front of a
 // lit rock face: the regions take the rock in with the man. The box choice keeps a matte of him
 // alone, because the rock's colours, neither the frame's nor his and mostly away from him, are
 // not counted as his missing half (0.29 when they were).
 TEST(Extract, PastedCartoonIsFoundWithoutTheRockBehindIt) {
   CHARANIM_REQUIRE_SHARED_DATA(data);
-  const std::string name = "composites/composite_openclipart_man_01";
-  const cv::Mat picture = cv::imread((data / (name + ".jpg")).string(), cv::IMREAD_COLOR);
-  const cv::Mat truth = cv::imread((data / (name + ".mask.png")).string(), cv::IMREAD_GRAYSCALE);
-  ASSERT_FALSE(picture.empty());
-  ASSERT_FALSE(truth.empty());
-  const Matte m = extract_character(Image{picture, cv::Mat()});
-  EXPECT_GE(iou(m.alpha, truth), 0.7);
+  const Truth t = load_truth(data, "composites/composite_openclipart_man_01", ".jpg");
+  ASSERT_FALSE(t.picture.empty() || t.mask.empty());
+  const Matte m = extract_character(Image{t.picture, cv::Mat()});
+  EXPECT_GE(iou(m.alpha, t.mask), 0.7);
 }
 
 // A scarecrow on a plain wall: his hat and face, in colours of their own, are a few pixels
@@ -178,14 +193,41 @@ TEST(Extract, PastedCartoonIsFoundWithoutTheRockBehindIt) {
 // count as his missing part, so a box that holds the head wins (0.77 when they did not).
 TEST(Extract, AHeadInColoursOfItsOwnIsKept) {
   CHARANIM_REQUIRE_SHARED_DATA(data);
-  const std::string name = "twopose/tuxpaint_scarecrow.A";
-  const cv::Mat picture = cv::imread((data / (name + ".png")).string(), cv::IMREAD_COLOR);
-  const cv::Mat truth = cv::imread((data / (name + ".mask.png")).string(), cv::IMREAD_GRAYSCALE);
-  ASSERT_FALSE(picture.empty());
-  ASSERT_FALSE(truth.empty());
-  const Matte m = extract_character(Image{picture, cv::Mat()});
-  EXPECT_GE(iou(m.alpha, truth), 0.93);
+  const Truth t = load_truth(data, "twopose/tuxpaint_scarecrow.A", ".png");
+  ASSERT_FALSE(t.picture.empty() || t.mask.empty());
+  const Matte m = extract_character(Image{t.picture, cv::Mat()});
+  EXPECT_GE(iou(m.alpha, t.mask), 0.93);
   EXPECT_GE(m.alpha.at<std::uint8_t>(100, 270), 128) << "his face";
+}
+
+// On two threads the working-size pass runs during the box choice, on the thread with no box
+// left to try: for the best box so far, and again for the last box when that one wins. The
+// matte is the one a single thread gives, where the pass runs after the choice. The man: the
+// first pass ahead is kept; the Berkeley photo 376043: the regions' box, scored last, wins, and
+// the second is kept.
+TEST(Extract, FinalPassRunAheadGivesTheSameMatte) {
+  CHARANIM_REQUIRE_SHARED_DATA(data);
+  const int threads = cv::getNumThreads();
+  for (const auto& [name, ext] :
+       {std::pair<std::string, std::string>{"composites/composite_openclipart_man_01", ".jpg"},
+        {"masks/grabcut_376043", ".jpg"}}) {
+    const Truth t = load_truth(data, name, ext);
+    ASSERT_FALSE(t.picture.empty());
+    cv::setNumThreads(1);
+    const Matte serial = extract_character(Image{t.picture, cv::Mat()});
+    EXPECT_FALSE(serial.summary.final_pass_ahead) << name;
+    cv::setNumThreads(2);
+    // Whether a thread is left idle depends on the timing of both; over a few runs one is.
+    bool ahead = false;
+    for (int run = 0; run < 4 && !ahead; ++run) {
+      const Matte parallel = extract_character(Image{t.picture, cv::Mat()});
+      ahead = parallel.summary.final_pass_ahead;
+      EXPECT_EQ(cv::norm(serial.alpha, parallel.alpha, cv::NORM_INF), 0) << name;
+      EXPECT_EQ(parallel.summary.box_from, serial.summary.box_from) << name;
+    }
+    EXPECT_TRUE(ahead) << name;
+  }
+  cv::setNumThreads(threads);
 }
 
 TEST(Extract, OverlayHasThePicturesSize) {
