@@ -127,16 +127,17 @@ cv::Mat nearest(const cv::Mat& m, cv::Size size) {
 // in [0, 1]:
 //  - the overlap of the two sides' colour distributions (histogram intersection, 8 bins per
 //    channel: 0 = no colour in common, 1 = the same distribution);
-//  - the share of the picture's frame the character covers (a character is framed by
-//    background; a matte that runs along the frame has taken the background in);
+//  - the share of the picture's frame the character covers, its bottom side at half weight (a
+//    character is framed by background; a matte that runs along the frame has taken the
+//    background in, though a subject is often cut off by the bottom edge);
 //  - the share of the picture left outside the matte in colours the frame does not have, and
 //    either the matte has too or that lie next to the matte (within kNearShare of the long
 //    side): a part of the character was left out, a matte of half of it. Colours of neither
 //    the frame nor the matte, away from the matte, do not count: the bulk of a second distinct
 //    thing in the picture (a lit rock face behind the character) is not the character's
 //    missing half, but a head in colours of its own, cut off just above the shoulders, is.
-//  - the share of the box's sides inside the picture that the character runs along (the box
-//    cut the character).
+//  - the share of the box's sides inside the picture that the character runs along, at half
+//    weight (the box cut the character).
 double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
   constexpr double kRareShare = 0.002;  // a colour bin holding less than this share is absent
   constexpr double kMinCharacterShare = 0.05;  // a matte smaller than this share of the picture
@@ -184,9 +185,19 @@ double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
     if (frame_colours[k] < kRareShare * n_band)
       left_out += in[k] >= kRareShare * n_in ? out[k] : out_near[k];
   }
+  // A subject cut off by the picture's bottom edge (a bust, a toy on a table, a figure from the
+  // knees up) is common, a background that stops at the bottom edge too: contact with the
+  // bottom side costs half as much as with the other three.
+  constexpr double kBottomFrameWeight = 0.5;
+  // A matte that runs along a side of its box may have been cut by it, or may only meet it where
+  // the box is tight (the box open at the bottom meets a bust's shoulders on its sides): half
+  // weight. Mean IoU on masks/ and composites/ with the four boxes: 0.756 / 0.809 with both
+  // weights at 0.5, 0.741 / 0.794 with this one at 1, 0.734 / 0.809 with the bottom's at 1.
+  constexpr double kBoxCutWeight = 0.5;
   double frame = 0;
   for (int x = 0; x < W; ++x)
-    frame += (fg.at<std::uint8_t>(0, x) > 0) + (fg.at<std::uint8_t>(H - 1, x) > 0);
+    frame +=
+        (fg.at<std::uint8_t>(0, x) > 0) + kBottomFrameWeight * (fg.at<std::uint8_t>(H - 1, x) > 0);
   for (int y = 0; y < H; ++y)
     frame += (fg.at<std::uint8_t>(y, 0) > 0) + (fg.at<std::uint8_t>(y, W - 1) > 0);
   // The box's own sides, where they lie inside the picture: GrabCut cannot reach past them, so
@@ -205,14 +216,15 @@ double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
   side({x0, y0}, {0, 1}, box.height);
   side({x1, y0}, {0, 1}, box.height);
   const double box_cut = sides > 0 ? cut / sides : 0.0;
-  return -overlap - frame / (2.0 * (W + H)) - left_out / (n_in + n_out) - box_cut;
+  return -overlap - frame / (2.0 * (W + H)) - left_out / (n_in + n_out) - kBoxCutWeight * box_cut;
 }
 
-// A box inset by `margin` (share of each side) from the frame of `size`.
-cv::Rect centred_box(cv::Size size, double margin) {
+// A box inset by `margin` (share of each side) from the frame of `size`; with `open_bottom`, its
+// bottom side is the frame's.
+cv::Rect centred_box(cv::Size size, double margin, bool open_bottom = false) {
   const int mx = static_cast<int>(std::lround(margin * size.width));
   const int my = static_cast<int>(std::lround(margin * size.height));
-  return cv::Rect(mx, my, size.width - 2 * mx, size.height - 2 * my);
+  return cv::Rect(mx, my, size.width - 2 * mx, size.height - (open_bottom ? 1 : 2) * my);
 }
 
 // GrabCut's first pass alone (from the box, `iterations`) on a small copy; empty when it keeps
@@ -344,41 +356,52 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   const int pad = std::max(
       2, static_cast<int>(std::lround(options.box_padding * std::max(wsize.width, wsize.height))));
   CharacterRegions regions;
-  std::vector<Candidate> candidates(
-      choosing ? 4 : 0);  // the regions' box, the centred ones, the strict regions' box
+  // The candidate boxes, in the order that breaks ties of box_score.
+  enum : std::size_t {
+    kCentred,        // 3 % in from the frame
+    kInner,          // 15 % in from the frame
+    kStrictRegions,  // the stricter regions' box
+    kOpenBottom,     // 3 % in from the frame, its bottom side the frame's
+    kBoxes
+  };
+  std::vector<Candidate> candidates(choosing ? std::size_t{kBoxes} : std::size_t{0});
   // The constrained pass's input when candidate `best` has won the box choice (3 below), and
   // which kind of box that was.
   auto chosen_input = [&](std::size_t best, std::string& box_from) {
     GrabCutInput in;
     in.bgr = working;
-    in.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
-    in.sure_fg = nearest(regions.character, wsize);
-    in.sure_bg = nearest(regions.background, wsize);
-    // The first pass's seeds, used only with GrabCutRefineOptions::init_with_regions.
-    in.likely_fg = nearest(regions.character, wsize);
     const Candidate& chosen = candidates[best];
-    if (options.coarse_first_pass && std::isfinite(chosen.score))
-      in.coarse_fg = chosen.fg;  // its first pass
-    box_from = "regions";
-    if (!chosen.fg.empty() && best != 0) {
-      // Another box won: the regions chosen as the character are not trusted as seeds; the
-      // quick GrabCut's character starts the first pass, and background regions stay definite
-      // background only away from it.
-      in.box = padded(scale_rect(chosen.box, ws / cs, wsize), pad, wsize);
-      // The stricter regions' box may leave out a part of the character that the looser
-      // one holds; GrabCut may take it back inside the looser box.
-      if (best == 3) in.box |= padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
-      in.likely_fg = nearest(chosen.fg, wsize);
-      in.sure_fg = in.likely_fg & nearest(regions.character, wsize);
-      cv::Mat near_fg;
-      cv::dilate(in.likely_fg, near_fg, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
-      in.sure_bg = nearest(regions.background, wsize) & ~near_fg;
-      box_from = best == 3 ? "strict-regions" : "centred";
+    if (!std::isfinite(chosen.score)) {
+      // No box gave a matte worth scoring: GrabCut starts from the regions' box and seeds,
+      // first pass included.
+      in.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
+      in.sure_fg = nearest(regions.character, wsize);
+      in.sure_bg = nearest(regions.background, wsize);
+      in.likely_fg = nearest(regions.character, wsize);  // with init_with_regions only
+      box_from = "regions";
+      return in;
     }
+    // The quick GrabCut's character starts the constrained pass (coarse_first_pass) or seeds
+    // the first; the regions chosen as the character are definite only inside it, and background
+    // regions are definite background only away from it.
+    if (options.coarse_first_pass) in.coarse_fg = chosen.fg;
+    in.box = padded(scale_rect(chosen.box, ws / cs, wsize), pad, wsize);
+    // The stricter regions' box may leave out a part of the character that the looser one
+    // holds; GrabCut may take it back inside the looser box.
+    if (best == kStrictRegions)
+      in.box |= padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
+    in.likely_fg = nearest(chosen.fg, wsize);
+    in.sure_fg = in.likely_fg & nearest(regions.character, wsize);
+    cv::Mat near_fg;
+    cv::dilate(in.likely_fg, near_fg, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+    in.sure_bg = nearest(regions.background, wsize) & ~near_fg;
+    box_from = best == kStrictRegions ? "strict-regions"
+               : best == kOpenBottom  ? "open-bottom"
+                                      : "centred";
     return in;
   };
-  // The best box among `candidates` by box_score, the earlier one on ties (the regions' box
-  // first), over those marked in `among`.
+  // The best box among `candidates` by box_score, the earlier one on ties, over those marked
+  // in `among`.
   auto best_of = [&](const std::vector<bool>& among) {
     std::size_t best = 0;
     for (std::size_t i = 1; i < candidates.size(); ++i)
@@ -392,14 +415,15 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   // never waits.
   std::mutex jobs_mutex;
   std::condition_variable jobs_ready;
-  std::vector<std::pair<int, cv::Rect>> jobs;  // candidate index, box at choice_size
+  std::vector<std::pair<std::size_t, cv::Rect>> jobs;  // candidate index, box at choice_size
   if (choosing) {
-    jobs.emplace_back(1, centred_box(qsize, 0.03));
-    jobs.emplace_back(2, centred_box(qsize, 0.15));
+    jobs.emplace_back(kCentred, centred_box(qsize, 0.03));
+    jobs.emplace_back(kOpenBottom, centred_box(qsize, 0.03, true));
+    jobs.emplace_back(kInner, centred_box(qsize, 0.15));
   }
   bool regions_known = false;
   std::vector<bool> done(candidates.size(), true);  // false while a queued candidate is unscored
-  for (const auto& job : jobs) done[static_cast<std::size_t>(job.first)] = false;
+  for (const auto& job : jobs) done[job.first] = false;
   int running = 0;  // candidates being scored now
   // The final pass run ahead. A thread with no box left to try while the other still scores
   // one runs the constrained pass (3 below) for the best box so far; when the last box is
@@ -427,7 +451,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   };
   auto work = [&] {
     for (;;) {
-      std::pair<int, cv::Rect> job;
+      std::pair<std::size_t, cv::Rect> job;
       {
         std::unique_lock<std::mutex> lock(jobs_mutex);
         jobs_ready.wait(lock, [&] { return !jobs.empty() || regions_known; });
@@ -445,8 +469,8 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
       }
       Candidate c = try_box(quick, job.second, quick_iterations, options.seed);
       std::unique_lock<std::mutex> lock(jobs_mutex);
-      candidates[static_cast<std::size_t>(job.first)] = std::move(c);
-      done[static_cast<std::size_t>(job.first)] = true;
+      candidates[job.first] = std::move(c);
+      done[job.first] = true;
       --running;
       if (n_ahead == 1 && running == 0 && jobs.empty() && regions_known) {
         const std::size_t best = best_of(done);  // every box is scored: the winner
@@ -479,12 +503,10 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
         }
         if (choosing && regions.box.area() > 0) {
           std::lock_guard<std::mutex> lock(jobs_mutex);
-          jobs.emplace_back(0, padded(scale_rect(regions.box, cs / rs, qsize), qpad, qsize));
-          done[0] = false;
-          if (regions.strict_box.area() > 0 && regions.strict_box != regions.box) {
-            jobs.emplace_back(3,
+          if (regions.strict_box.area() > 0) {
+            jobs.emplace_back(kStrictRegions,
                               padded(scale_rect(regions.strict_box, cs / rs, qsize), qpad, qsize));
-            done[3] = false;
+            done[kStrictRegions] = false;
           }
         }
         regions_known_now();

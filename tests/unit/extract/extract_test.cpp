@@ -203,8 +203,8 @@ TEST(Extract, AHeadInColoursOfItsOwnIsKept) {
 // On two threads the working-size pass runs during the box choice, on the thread with no box
 // left to try: for the best box so far, and again for the last box when that one wins. The
 // matte is the one a single thread gives, where the pass runs after the choice. The man: the
-// first pass ahead is kept; the Berkeley photo 376043: the regions' box, scored last, wins, and
-// the second is kept.
+// first pass ahead is kept; the Berkeley photo 376043: the strict regions' box, scored last,
+// wins, and the second is kept.
 TEST(Extract, FinalPassRunAheadGivesTheSameMatte) {
   CHARANIM_REQUIRE_SHARED_DATA(data);
   const int threads = cv::getNumThreads();
