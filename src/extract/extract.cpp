@@ -136,8 +136,8 @@ cv::Mat nearest(const cv::Mat& m, cv::Size size) {
 //    the frame nor the matte, away from the matte, do not count: the bulk of a second distinct
 //    thing in the picture (a lit rock face behind the character) is not the character's
 //    missing half, but a head in colours of its own, cut off just above the shoulders, is.
-//  - the share of the box's sides inside the picture that the character runs along, at half
-//    weight (the box cut the character).
+//  - the share of the box's sides inside the picture that the character runs along, at three
+//    quarters weight (the box cut the character).
 double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
   constexpr double kRareShare = 0.002;  // a colour bin holding less than this share is absent
   constexpr double kMinCharacterShare = 0.05;  // a matte smaller than this share of the picture
@@ -190,10 +190,12 @@ double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
   // bottom side costs half as much as with the other three.
   constexpr double kBottomFrameWeight = 0.5;
   // A matte that runs along a side of its box may have been cut by it, or may only meet it where
-  // the box is tight (the box open at the bottom meets a bust's shoulders on its sides): half
-  // weight. Mean IoU on masks/ and composites/ with the four boxes: 0.756 / 0.809 with both
-  // weights at 0.5, 0.741 / 0.794 with this one at 1, 0.734 / 0.809 with the bottom's at 1.
-  constexpr double kBoxCutWeight = 0.5;
+  // the box is tight (the box open at the bottom meets a bust's shoulders on its sides): three
+  // quarters weight. Mean IoU on masks/ (its single-subject pictures) and composites/, and
+  // twopose/'s mean EPE (issue 6's guard, at most 2.5 px): weight 1: 0.741 (0.785) / 0.794,
+  // 2.230 px; 0.75: 0.755 (0.801) / 0.794, 2.347 px; 0.5: 0.756 (0.802) / 0.809, 2.592 px
+  // (the happy boy's dark shirt, along the inner box's bottom side, is left out).
+  constexpr double kBoxCutWeight = 0.75;
   double frame = 0;
   for (int x = 0; x < W; ++x)
     frame +=
