@@ -335,9 +335,9 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   const int long_side = std::max(full.width, full.height);
 
   // 1–2. Chan–Vese regions and the character among them, at region_size. With no hint, the
-  // boxes GrabCut may start from are tried at choice_size at the same time: the two centred
-  // boxes on one thread while the other finds the regions, then the regions' two boxes one on
-  // each thread.
+  // boxes GrabCut may start from are tried at choice_size at the same time: the three centred
+  // boxes on one thread while the other finds the regions, then the stricter regions' box on
+  // whichever thread is free.
   const double rs = std::min(1.0, static_cast<double>(options.region_size) / long_side);
   const cv::Mat small = resized(image.bgr, rs);
   const bool choosing = !options.hint_rect && options.hint_mask.empty() && options.choose_box;
@@ -410,9 +410,9 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
       if (among[i] && (!among[best] || candidates[i].score > candidates[best].score)) best = i;
     return best;
   };
-  // The candidate boxes as jobs for both threads: the centred ones at once, the regions' two
-  // when the regions are found; whichever thread is free takes the next one. A thread waits
-  // only while the regions are being found on the other; cv::parallel_for_ hands out its
+  // The candidate boxes as jobs for both threads: the centred ones at once, the stricter
+  // regions' box when the regions are found; whichever thread is free takes the next one. A thread
+  // waits only while the regions are being found on the other; cv::parallel_for_ hands out its
   // stripes in order, so a single thread (nested or serial run) finds the regions first and
   // never waits.
   std::mutex jobs_mutex;
