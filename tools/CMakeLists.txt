@@ -51,3 +51,15 @@ add_executable(evaluate evaluate.cpp)
 target_link_libraries(evaluate PRIVATE charanim::charanim)
 add_dependencies(evaluate evaluate_extraction)
 set_target_properties(evaluate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
+
+# The evaluation tool stops on ground truth that does not fit its picture (one line, exit 3)
+# instead of scoring it.
+find_program(CHARANIM_TOOLS_CONVERT convert)
+if(CHARANIM_BUILD_TESTS AND CHARANIM_TOOLS_CONVERT)
+  add_test(NAME Tools.EvaluateExtractionRejectsAMaskOfTheWrongSize
+    COMMAND bash -c [=[
+d=$(mktemp -d) && "$1" -size 40x30 xc:red "$d/a.png" && "$1" -size 10x10 xc:white "$d/a.mask.png" || exit 1
+"$2" "$d" --no-peer >/dev/null 2>"$d/err"; rc=$?
+grep -q '^evaluate_extraction: a.mask.png is 10x10 but its picture is 40x30$' "$d/err" && [ "$rc" = 3 ]; ok=$?
+cat "$d/err"; rm -rf "$d"; exit $ok]=] _ ${CHARANIM_TOOLS_CONVERT} $<TARGET_FILE:evaluate_extraction>)
+endif()

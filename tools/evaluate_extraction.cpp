@@ -9,7 +9,9 @@
 // IoU = |P ∩ G| / |P ∪ G|, P = matte ≥ 128, G = mask ≥ 128, leaving out pixels marked in
 // NAME.ignore.png when present. Images whose MANIFEST.tsv note (in FOLDER/..) says MULTI-SUBJECT
 // are also summarised apart. The extraction time is the stage's own time from the report
-// (timings_ms.extract); the process's wall time is printed too.
+// (timings_ms.extract); the process's wall time is printed too. A picture that cannot be read, or
+// a mask or ignore file that cannot be read or is not the picture's size, stops the run with one
+// line on stderr and exit 3 (as a missing folder or CLI).
 
 #include <algorithm>
 #include <chrono>
@@ -174,6 +176,24 @@ int main(int argc, char** argv) {
     const cv::Mat ignore = fs::exists(ignore_path) ? cv::imread(ignore_path.string(), cv::IMREAD_GRAYSCALE) : cv::Mat();
     const cv::Mat bgr = cv::imread(img.string(), cv::IMREAD_COLOR);
     r.size = bgr.size();
+    // Ground truth that does not fit its picture is a broken folder, not a score of 0.
+    auto check_truth = [&](const cv::Mat& m, const std::string& file) {
+      std::error_code ignored;
+      if (bgr.empty()) {
+        std::cerr << "evaluate_extraction: cannot read " << img << "\n";
+        if (keep.empty()) fs::remove_all(scratch, ignored);
+        std::exit(3);
+      }
+      if (m.empty() || m.size() != bgr.size()) {
+        std::cerr << "evaluate_extraction: " << file << (m.empty() ? " cannot be read" : cv::format(
+                         " is %dx%d but its picture is %dx%d", m.cols, m.rows, bgr.cols, bgr.rows))
+                  << "\n";
+        if (keep.empty()) fs::remove_all(scratch, ignored);
+        std::exit(3);
+      }
+    };
+    check_truth(truth, r.name + ".mask.png");
+    if (fs::exists(ignore_path)) check_truth(ignore, r.name + ".ignore.png");
     const fs::path matte_path = scratch / (r.name + ".matte.png");
     const fs::path report_path = scratch / (r.name + ".json");
     std::error_code ec;
