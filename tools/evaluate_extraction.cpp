@@ -185,8 +185,10 @@ int main(int argc, char** argv) {
         std::exit(3);
       }
       if (m.empty() || m.size() != bgr.size()) {
-        std::cerr << "evaluate_extraction: " << file << (m.empty() ? " cannot be read" : cv::format(
-                         " is %dx%d but its picture is %dx%d", m.cols, m.rows, bgr.cols, bgr.rows))
+        std::cerr << "evaluate_extraction: " << file
+                  << (m.empty() ? " cannot be read"
+                                : cv::format(" is %dx%d but its picture is %dx%d", m.cols, m.rows,
+                                             bgr.cols, bgr.rows))
                   << "\n";
         if (keep.empty()) fs::remove_all(scratch, ignored);
         std::exit(3);
