@@ -367,22 +367,30 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     kBoxes
   };
   std::vector<Candidate> candidates(choosing ? std::size_t{kBoxes} : std::size_t{0});
-  // The constrained pass's input when candidate `best` has won the box choice (3 below), and
-  // which kind of box that was.
-  auto chosen_input = [&](std::size_t best, std::string& box_from) {
+  // GrabCut from the regions' box and seeds, first pass included: with no box choice, or when
+  // no box gave a matte worth scoring.
+  auto regions_input = [&] {
     GrabCutInput in;
     in.bgr = working;
+    in.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
+    in.sure_fg = nearest(regions.character, wsize);
+    in.sure_bg = nearest(regions.background, wsize);
+    in.likely_fg = nearest(regions.character, wsize);  // with init_with_regions only
+    return in;
+  };
+  // Which kind of box candidate `best` of the box choice is, as the report names it.
+  auto box_from = [&](std::size_t best) -> std::string {
+    if (!std::isfinite(candidates[best].score)) return "regions";
+    return best == kStrictRegions ? "strict-regions"
+           : best == kOpenBottom  ? "open-bottom"
+                                  : "centred";
+  };
+  // The constrained pass's input when candidate `best` has won the box choice (3 below).
+  auto chosen_input = [&](std::size_t best) {
     const Candidate& chosen = candidates[best];
-    if (!std::isfinite(chosen.score)) {
-      // No box gave a matte worth scoring: GrabCut starts from the regions' box and seeds,
-      // first pass included.
-      in.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
-      in.sure_fg = nearest(regions.character, wsize);
-      in.sure_bg = nearest(regions.background, wsize);
-      in.likely_fg = nearest(regions.character, wsize);  // with init_with_regions only
-      box_from = "regions";
-      return in;
-    }
+    if (!std::isfinite(chosen.score)) return regions_input();
+    GrabCutInput in;
+    in.bgr = working;
     // The quick GrabCut's character starts the constrained pass (coarse_first_pass) or seeds
     // the first; the regions chosen as the character are definite only inside it, and background
     // regions are definite background only away from it.
@@ -397,9 +405,6 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     cv::Mat near_fg;
     cv::dilate(in.likely_fg, near_fg, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
     in.sure_bg = nearest(regions.background, wsize) & ~near_fg;
-    box_from = best == kStrictRegions ? "strict-regions"
-               : best == kOpenBottom  ? "open-bottom"
-                                      : "centred";
     return in;
   };
   // The best box among `candidates` by box_score, the earlier one on ties, over those marked
@@ -434,6 +439,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   // the seed), so the matte is the one the pass after the choice would give.
   struct Ahead {
     std::size_t best = 0;
+    cv::Rect box;  // its box at working_size
     cv::Mat hard;
     std::exception_ptr failure;
     double ms = 0;
@@ -442,10 +448,11 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   int n_ahead = 0;  // passes started ahead
   auto run_ahead = [&](Ahead& a) {
     const auto t = Clock::now();
-    std::string box_from;
     try {
       SeededRng ahead_rng(options.seed);  // as the pass on the calling thread below
-      a.hard = grabcut_refine(chosen_input(a.best, box_from), options.grabcut);
+      const GrabCutInput in = chosen_input(a.best);
+      a.box = in.box;
+      a.hard = grabcut_refine(in, options.grabcut);
     } catch (...) {
       a.failure = std::current_exception();
     }
@@ -545,26 +552,25 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     }
     if (choosing) {
       won = best_of(std::vector<bool>(candidates.size(), true));
-      gc = chosen_input(*won, summary.box_from);
+      summary.box_from = box_from(*won);
       summary.box_candidates = static_cast<int>(candidates.size());
     } else {
-      gc.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
-      gc.sure_fg = nearest(regions.character, wsize);
-      gc.sure_bg = nearest(regions.background, wsize);
-      gc.likely_fg = nearest(regions.character, wsize);  // with init_with_regions only
+      gc = regions_input();
     }
     matte.source = "level-set-grabcut";
   }
-  if (options.coarse_first_pass && !choosing && options.hint_mask.empty()) {
-    // No box choice ran: the first pass runs on its own at choice_size.
-    gc.coarse_fg = quick_grabcut(quick, scale_rect(gc.box, cs / ws, qsize), quick_iterations, options.seed);
-  }
-  summary.working_box = scale_rect(gc.box, 1.0 / ws, full);
-  cv::Mat hard_small;
+  // The pass run ahead for the winning box, if one was.
   const Ahead* ran_ahead = nullptr;
   for (int i = 0; won && i < n_ahead; ++i)
     if (ahead[static_cast<std::size_t>(i)].best == *won)
       ran_ahead = &ahead[static_cast<std::size_t>(i)];
+  if (won && !ran_ahead) gc = chosen_input(*won);
+  if (options.coarse_first_pass && !choosing && options.hint_mask.empty()) {
+    // No box choice ran: the first pass runs on its own at choice_size.
+    gc.coarse_fg = quick_grabcut(quick, scale_rect(gc.box, cs / ws, qsize), quick_iterations, options.seed);
+  }
+  summary.working_box = scale_rect(ran_ahead ? ran_ahead->box : gc.box, 1.0 / ws, full);
+  cv::Mat hard_small;
   if (ran_ahead) {
     if (ran_ahead->failure) std::rethrow_exception(ran_ahead->failure);
     hard_small = ran_ahead->hard;
