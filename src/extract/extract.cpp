@@ -20,6 +20,7 @@
 #include "charanim/core/image.hpp"
 #include "charanim/core/options.hpp"
 #include "charanim/core/random.hpp"
+#include "charanim/extract/edge_proposals.hpp"
 
 namespace charanim {
 
@@ -31,7 +32,7 @@ std::optional<std::string> ExtractOptions::validate() const {
                               check_range("choice_size", choice_size, 32, 1024),
                               check_range("uniform_stddev", uniform_stddev, 0.0, 128.0),
                               chan_vese.validate(), regions.validate(), grabcut.validate(),
-                              soft.validate()}))
+                              soft.validate(), proposals.validate()}))
     return p;
   if (hint_rect && (hint_rect->width <= 0 || hint_rect->height <= 0 || hint_rect->x < 0 || hint_rect->y < 0))
     return std::string("the rectangle must have x, y ≥ 0 and a positive width and height");
@@ -364,9 +365,10 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     kInner,          // 15 % in from the frame
     kStrictRegions,  // the stricter regions' box
     kOpenBottom,     // 3 % in from the frame, its bottom side the frame's
-    kBoxes
+    kFirstProposal   // the edge-box proposals, best first
   };
-  std::vector<Candidate> candidates(choosing ? std::size_t{kBoxes} : std::size_t{0});
+  const std::size_t n_proposals = static_cast<std::size_t>(options.proposals.count);
+  std::vector<Candidate> candidates(choosing ? kFirstProposal + n_proposals : std::size_t{0});
   // GrabCut from the regions' box and seeds, first pass included: with no box choice, or when
   // no box gave a matte worth scoring.
   auto regions_input = [&] {
@@ -381,6 +383,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   // Which kind of box candidate `best` of the box choice is, as the report names it.
   auto box_from = [&](std::size_t best) -> std::string {
     if (!std::isfinite(candidates[best].score)) return "regions";
+    if (best >= kFirstProposal) return "edge-box";
     return best == kStrictRegions ? "strict-regions"
            : best == kOpenBottom  ? "open-bottom"
                                   : "centred";
@@ -407,12 +410,15 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     in.sure_bg = nearest(regions.background, wsize) & ~near_fg;
     return in;
   };
-  // The best box among `candidates` by box_score, the earlier one on ties, over those marked
-  // in `among`.
+  // The best box among `candidates` by box_score, a proposal's less proposals.margin, the
+  // earlier one on ties, over those marked in `among`.
+  auto rank = [&](std::size_t i) {
+    return candidates[i].score - (i >= kFirstProposal ? options.proposals.margin : 0.0);
+  };
   auto best_of = [&](const std::vector<bool>& among) {
     std::size_t best = 0;
     for (std::size_t i = 1; i < candidates.size(); ++i)
-      if (among[i] && (!among[best] || candidates[i].score > candidates[best].score)) best = i;
+      if (among[i] && (!among[best] || rank(i) > rank(best))) best = i;
     return best;
   };
   // The candidate boxes as jobs for both threads: the centred ones at once, the stricter
@@ -511,11 +517,18 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
           throw;
         }
         if (choosing && regions.box.area() > 0) {
+          const std::vector<cv::Rect> proposals = edge_box_proposals(quick, options.proposals);
+          const int ppad = static_cast<int>(
+              std::lround(options.proposals.padding * std::max(qsize.width, qsize.height)));
           std::lock_guard<std::mutex> lock(jobs_mutex);
           if (regions.strict_box.area() > 0) {
             jobs.emplace_back(kStrictRegions,
                               padded(scale_rect(regions.strict_box, cs / rs, qsize), qpad, qsize));
             done[kStrictRegions] = false;
+          }
+          for (std::size_t i = 0; i < proposals.size(); ++i) {
+            jobs.emplace_back(kFirstProposal + i, padded(proposals[i], ppad, qsize));
+            done[kFirstProposal + i] = false;
           }
         }
         regions_known_now();

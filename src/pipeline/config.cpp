@@ -84,6 +84,16 @@ template <class V> void fields(V& v, SoftAlphaOptions& o) {
   v("band_px", o.band_px);
 }
 
+template <class V> void fields(V& v, EdgeProposalOptions& o) {
+  v("count", o.count);
+  v("min_share", o.min_share);
+  v("max_share", o.max_share);
+  v("edge_gain", o.edge_gain);
+  v("max_overlap", o.max_overlap);
+  v("padding", o.padding);
+  v("margin", o.margin);
+}
+
 template <class V> void fields(V& v, ExtractOptions& o) {
   v("working_size", o.working_size);
   v("region_size", o.region_size);
@@ -95,6 +105,7 @@ template <class V> void fields(V& v, ExtractOptions& o) {
   v("uniform_stddev", o.uniform_stddev);
   v("chan_vese", o.chan_vese);
   v("regions", o.regions);
+  v("proposals", o.proposals);
   v("grabcut", o.grabcut);
   v("soft", o.soft);
   v("hint_rect", o.hint_rect);

@@ -34,6 +34,7 @@
 #include "charanim/core/image.hpp"
 #include "charanim/extract/chan_vese.hpp"
 #include "charanim/extract/character_regions.hpp"
+#include "charanim/extract/edge_proposals.hpp"
 #include "charanim/extract/grabcut_refine.hpp"
 #include "charanim/extract/soft_alpha.hpp"
 
@@ -77,6 +78,7 @@ struct ExtractOptions {
   double uniform_stddev = 2.0;       // a picture whose colours vary less than this (0–255) is blank
   ChanVeseOptions chan_vese;         // level set parameters
   CharacterRegionOptions regions;    // which regions are the character
+  EdgeProposalOptions proposals;     // the edge-box proposals among the candidate boxes
   GrabCutRefineOptions grabcut;      // GrabCut passes
   SoftAlphaOptions soft;             // the soft band at full size
   std::optional<cv::Rect> hint_rect; // user rectangle around the character (full-size pixels)

@@ -1,0 +1,111 @@
+#include "charanim/extract/edge_proposals.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/ximgproc/edgeboxes.hpp>
+
+#include "charanim/core/error.hpp"
+#include "charanim/core/image.hpp"
+#include "charanim/core/options.hpp"
+
+namespace charanim {
+
+std::optional<std::string> EdgeProposalOptions::validate() const {
+  if (auto p = first_problem({check_range("proposals.count", count, 0, 20),
+                              check_range("proposals.min_share", min_share, 0.0, 1.0),
+                              check_range("proposals.max_share", max_share, 0.0, 1.0),
+                              check_range("proposals.edge_gain", edge_gain, 0.1, 100.0),
+                              check_range("proposals.padding", padding, 0.0, 0.5),
+                              check_range("proposals.margin", margin, 0.0, 10.0),
+                              check_range("proposals.max_overlap", max_overlap, 0.0, 1.0)}))
+    return p;
+  if (min_share > max_share) return std::string("proposals.min_share must not exceed proposals.max_share");
+  return std::nullopt;
+}
+
+cv::Mat proposal_edges(const cv::Mat& bgr, double gain, cv::Mat* orientation) {
+  CHARANIM_ASSERT(bgr.type() == CV_8UC3 && !bgr.empty());
+  cv::Mat lab = to_lab(bgr);
+  cv::GaussianBlur(lab, lab, cv::Size(0, 0), 1.0);
+  std::vector<cv::Mat> channels;
+  cv::split(lab, channels);
+  // Per pixel, the gradient of the channel where it is largest.
+  cv::Mat mag(bgr.size(), CV_32F, cv::Scalar(0)), gx_max(bgr.size(), CV_32F, cv::Scalar(0)),
+      gy_max(bgr.size(), CV_32F, cv::Scalar(0));
+  for (const cv::Mat& c : channels) {
+    cv::Mat gx, gy, m;
+    cv::Sobel(c, gx, CV_32F, 1, 0);
+    cv::Sobel(c, gy, CV_32F, 0, 1);
+    cv::magnitude(gx, gy, m);
+    const cv::Mat larger = m > mag;
+    m.copyTo(mag, larger);
+    gx.copyTo(gx_max, larger);
+    gy.copyTo(gy_max, larger);
+  }
+  double top = 0;
+  cv::minMaxLoc(mag, nullptr, &top);
+  cv::Mat edges(bgr.size(), CV_32F, cv::Scalar(0));
+  if (top <= 0) {
+    if (orientation) *orientation = edges.clone();
+    return edges;
+  }
+  const cv::Mat e = cv::min(mag * (gain / top), 1.0);
+  if (orientation) {
+    // O = atan(E_yy · sign(−E_xy) / E_xx) mod π (the structured-edge front end of Edge Boxes).
+    cv::Mat ex, ey, exx, exy, eyy;
+    cv::Sobel(e, ex, CV_32F, 1, 0);
+    cv::Sobel(e, ey, CV_32F, 0, 1);
+    cv::Sobel(ex, exx, CV_32F, 1, 0);
+    cv::Sobel(ex, exy, CV_32F, 0, 1);
+    cv::Sobel(ey, eyy, CV_32F, 0, 1);
+    orientation->create(bgr.size(), CV_32F);
+    for (int y = 0; y < e.rows; ++y)
+      for (int x = 0; x < e.cols; ++x) {
+        const float a = std::atan2(eyy.at<float>(y, x) * (exy.at<float>(y, x) > 0 ? -1.f : 1.f),
+                                   exx.at<float>(y, x));
+        orientation->at<float>(y, x) = static_cast<float>(std::fmod(a + CV_PI, CV_PI));
+      }
+  }
+  // Thin: keep a pixel only where it is no weaker than both neighbours across its gradient.
+  for (int y = 1; y < e.rows - 1; ++y)
+    for (int x = 1; x < e.cols - 1; ++x) {
+      const float gx = gx_max.at<float>(y, x), gy = gy_max.at<float>(y, x);
+      const float n = std::hypot(gx, gy) + 1e-9f;
+      const int dx = static_cast<int>(std::lround(gx / n)), dy = static_cast<int>(std::lround(gy / n));
+      const float v = e.at<float>(y, x);
+      if (v >= e.at<float>(y + dy, x + dx) && v >= e.at<float>(y - dy, x - dx)) edges.at<float>(y, x) = v;
+    }
+  return edges;
+}
+
+std::vector<cv::Rect> edge_box_proposals(const cv::Mat& bgr, const EdgeProposalOptions& o) {
+  ensure_valid(o);
+  std::vector<cv::Rect> kept;
+  if (o.count == 0) return kept;
+  cv::Mat orientation;
+  const cv::Mat edges = proposal_edges(bgr, o.edge_gain, &orientation);
+  if (cv::countNonZero(edges) == 0) return kept;
+  cv::Ptr<cv::ximgproc::EdgeBoxes> boxes_of = cv::ximgproc::createEdgeBoxes();
+  boxes_of->setMaxBoxes(30);  // ranked, after Edge Boxes' own non-maximum suppression
+  boxes_of->setMinBoxArea(static_cast<float>(std::max(1.0, o.min_share * bgr.total())));
+  std::vector<cv::Rect> boxes;
+  boxes_of->getBoundingBoxes(edges, orientation, boxes);
+  for (const cv::Rect& b : boxes) {
+    const int sides = (b.x <= 1) + (b.y <= 1) + (b.x + b.width >= bgr.cols - 1) +
+                      (b.y + b.height >= bgr.rows - 1);
+    if (b.area() < o.min_share * bgr.total() || b.area() > o.max_share * bgr.total() || sides > 1)
+      continue;
+    // Boxes that overlap a kept one much are the same guess: the next distinct one is tried.
+    const bool same = std::any_of(kept.begin(), kept.end(), [&](const cv::Rect& k) {
+      return (k & b).area() > o.max_overlap * (k | b).area();
+    });
+    if (same) continue;
+    kept.push_back(b & cv::Rect(0, 0, bgr.cols, bgr.rows));
+    if (static_cast<int>(kept.size()) == o.count) break;
+  }
+  return kept;
+}
+
+}  // namespace charanim
