@@ -14,6 +14,8 @@ namespace charanim {
 
 std::optional<std::string> EdgeProposalOptions::validate() const {
   if (auto p = first_problem({check_range("proposals.count", count, 0, 20),
+                              check_range("proposals.size", size, 32, 1024),
+                              check_range("proposals.step", step, 0.3, 0.95),
                               check_range("proposals.min_share", min_share, 0.0, 1.0),
                               check_range("proposals.max_share", max_share, 0.0, 1.0),
                               check_range("proposals.edge_gain", edge_gain, 0.1, 100.0),
@@ -84,25 +86,40 @@ std::vector<cv::Rect> edge_box_proposals(const cv::Mat& bgr, const EdgeProposalO
   ensure_valid(o);
   std::vector<cv::Rect> kept;
   if (o.count == 0) return kept;
+  // Edge Boxes' time grows faster than the pixel count: it runs on a copy at `size`.
+  const double scale = std::min(1.0, static_cast<double>(o.size) / std::max(bgr.cols, bgr.rows));
+  cv::Mat small = bgr;
+  if (scale < 1.0)
+    cv::resize(bgr, small,
+               cv::Size(std::max(1, static_cast<int>(std::lround(bgr.cols * scale))),
+                        std::max(1, static_cast<int>(std::lround(bgr.rows * scale)))),
+               0, 0, cv::INTER_AREA);
   cv::Mat orientation;
-  const cv::Mat edges = proposal_edges(bgr, o.edge_gain, &orientation);
+  const cv::Mat edges = proposal_edges(small, o.edge_gain, &orientation);
   if (cv::countNonZero(edges) == 0) return kept;
   cv::Ptr<cv::ximgproc::EdgeBoxes> boxes_of = cv::ximgproc::createEdgeBoxes();
+  boxes_of->setAlpha(static_cast<float>(o.step));
   boxes_of->setMaxBoxes(30);  // ranked, after Edge Boxes' own non-maximum suppression
-  boxes_of->setMinBoxArea(static_cast<float>(std::max(1.0, o.min_share * bgr.total())));
-  std::vector<cv::Rect> boxes;
-  boxes_of->getBoundingBoxes(edges, orientation, boxes);
-  for (const cv::Rect& b : boxes) {
-    const int sides = (b.x <= 1) + (b.y <= 1) + (b.x + b.width >= bgr.cols - 1) +
-                      (b.y + b.height >= bgr.rows - 1);
-    if (b.area() < o.min_share * bgr.total() || b.area() > o.max_share * bgr.total() || sides > 1)
+  boxes_of->setMinBoxArea(static_cast<float>(std::max(1.0, o.min_share * small.total())));
+  std::vector<cv::Rect> found;
+  boxes_of->getBoundingBoxes(edges, orientation, found);
+  const double back = static_cast<double>(bgr.cols) / small.cols;
+  for (const cv::Rect& f : found) {
+    const int sides = (f.x <= 1) + (f.y <= 1) + (f.x + f.width >= small.cols - 1) +
+                      (f.y + f.height >= small.rows - 1);
+    if (f.area() < o.min_share * small.total() || f.area() > o.max_share * small.total() || sides > 1)
       continue;
+    // In `bgr`'s pixels, a side on the frame stays on it.
+    const int x0 = static_cast<int>(std::floor(f.x * back)), y0 = static_cast<int>(std::floor(f.y * back));
+    const int x1 = f.x + f.width >= small.cols ? bgr.cols : static_cast<int>(std::ceil((f.x + f.width) * back));
+    const int y1 = f.y + f.height >= small.rows ? bgr.rows : static_cast<int>(std::ceil((f.y + f.height) * back));
+    const cv::Rect b = cv::Rect(x0, y0, x1 - x0, y1 - y0) & cv::Rect(0, 0, bgr.cols, bgr.rows);
     // Boxes that overlap a kept one much are the same guess: the next distinct one is tried.
     const bool same = std::any_of(kept.begin(), kept.end(), [&](const cv::Rect& k) {
       return (k & b).area() > o.max_overlap * (k | b).area();
     });
     if (same) continue;
-    kept.push_back(b & cv::Rect(0, 0, bgr.cols, bgr.rows));
+    kept.push_back(b);
     if (static_cast<int>(kept.size()) == o.count) break;
   }
   return kept;

@@ -86,6 +86,8 @@ template <class V> void fields(V& v, SoftAlphaOptions& o) {
 
 template <class V> void fields(V& v, EdgeProposalOptions& o) {
   v("count", o.count);
+  v("size", o.size);
+  v("step", o.step);
   v("min_share", o.min_share);
   v("max_share", o.max_share);
   v("edge_gain", o.edge_gain);

@@ -1,1 +1,2 @@
-target_sources(charanim_tests PRIVATE extract_test.cpp chan_vese_test.cpp grabcut_refine_test.cpp)
+target_sources(charanim_tests PRIVATE extract_test.cpp chan_vese_test.cpp grabcut_refine_test.cpp
+                                     edge_proposals_test.cpp)

@@ -188,6 +188,25 @@ TEST(Extract, PastedCartoonIsFoundWithoutTheRockBehindIt) {
   EXPECT_GE(iou(m.alpha, t.mask), 0.7);
 }
 
+// A cartoon dancer in front of a lit rock face, distinct in colour from the dark sky and grass
+// of the frame: the colour regions and the centred boxes take the rock in with her; an edge-box
+// proposal holds her alone and wins the box choice. Without proposals the rock is kept.
+TEST(Extract, EdgeBoxProposalLeavesTheLitRockOut) {
+  CHARANIM_REQUIRE_SHARED_DATA(data);
+  const Truth t = load_truth(data, "composites/composite_tuxpaint_woman_dancing", ".jpg");
+  ASSERT_FALSE(t.picture.empty() || t.mask.empty());
+  const Matte m = extract_character(Image{t.picture, cv::Mat()});
+  EXPECT_EQ(m.summary.box_from, "edge-box");
+  EXPECT_EQ(m.summary.box_candidates, 6);
+  EXPECT_GE(iou(m.alpha, t.mask), 0.85);
+  ExtractOptions without;
+  without.proposals.count = 0;
+  const Matte rock = extract_character(Image{t.picture, cv::Mat()}, without);
+  EXPECT_NE(rock.summary.box_from, "edge-box");
+  EXPECT_EQ(rock.summary.box_candidates, 4);
+  EXPECT_LT(iou(rock.alpha, t.mask), 0.6);
+}
+
 // A scarecrow on a plain wall: his hat and face, in colours of their own, are a few pixels
 // above his collar. The regions' box leaves them out; the colours left out next to the matte
 // count as his missing part, so a box that holds the head wins (0.77 when they did not).
