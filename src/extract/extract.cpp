@@ -566,7 +566,9 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     if (choosing) {
       won = best_of(std::vector<bool>(candidates.size(), true));
       summary.box_from = box_from(*won);
-      summary.box_candidates = static_cast<int>(candidates.size());
+      summary.box_candidates =
+          static_cast<int>(std::count_if(candidates.begin(), candidates.end(),
+                                         [](const Candidate& c) { return c.box.area() > 0; }));
     } else {
       gc = regions_input();
     }

@@ -135,7 +135,8 @@ TEST(Cli, ExtractReadsTheExtractSectionOfAConfig) {
   ASSERT_EQ(extract("defaults", "defaults.json").exit_code, 0);
   ASSERT_EQ(extract("no_choice", "no_choice.json").exit_code, 0);
   EXPECT_EQ(slurp(dir / "plain.png"), slurp(dir / "defaults.png")) << "the saved defaults change nothing";
-  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "plain.json"))["box_candidates"], 4);
+  // Four boxes of the frame and the regions, and two edge-box proposals.
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "plain.json"))["box_candidates"], 6);
   EXPECT_EQ(nlohmann::json::parse(slurp(dir / "no_choice.json"))["box_candidates"], 0);
 
   config["extract"]["working_size"] = 5;  // out of range: one line naming the file, exit 2

@@ -30,7 +30,9 @@
 //  5. The same choice with `strict_select_ratio` gives `strict_box`: on a picture with a second
 //     distinct thing beside the character (a lit rock face behind a pasted cartoon) the loose
 //     choice takes both in, the strict one only the most character-like regions. The box choice
-//     (extract.hpp) tries both boxes and keeps the one whose quick GrabCut separates best.
+//     (extract.hpp) tries both boxes and keeps the one whose quick GrabCut separates best. Where
+//     the rock is as character-like as the character, both choices hold it; an edge-box
+//     proposal (edge_proposals.hpp) may hold the character alone.
 
 #include <optional>
 #include <string>

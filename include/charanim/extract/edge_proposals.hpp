@@ -26,7 +26,7 @@ namespace charanim {
 
 struct EdgeProposalOptions {
   int count = 2;            // proposals tried in the box choice (0 = none)
-  int size = 200;           // long side, in pixels, of the picture they are found on
+  int size = 100;           // long side, in pixels, of the picture they are found on
   double step = 0.65;       // Edge Boxes' sliding-window step (α: IoU of neighbouring windows)
   double min_share = 0.05;  // a box smaller than this share of the picture is no proposal
   double max_share = 0.5;   // nor one larger than this share

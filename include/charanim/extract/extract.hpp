@@ -4,13 +4,16 @@
 //  1. Chan–Vese regions (chan_vese.hpp) on a small copy of the picture (`region_size`).
 //  2. The character regions (character_regions.hpp): background = the phase that dominates the
 //     border; the character = the best-scoring group of the other regions. Their box starts
-//     GrabCut with no user input — or, with `choose_box`, one of four candidate boxes: the box
-//     of the regions chosen with a stricter score ratio (`regions.strict_select_ratio`), two boxes
-//     centred in the frame (3 % and 15 % in from it) and the 3 % one open at the bottom (a subject
-//     cut off by the picture's bottom edge), each tried with a quick GrabCut on a small copy
-//     (`choice_size`); a matte under 5 % of the picture is no candidate. The one whose
-//     character and background are most distinct in colour and whose character touches the
-//     frame least (the bottom edge at half weight) is kept (`box_score` in extract.cpp).
+//     GrabCut with no user input — or, with `choose_box`, one of up to six candidate boxes: the
+//     box of the regions chosen with a stricter score ratio (`regions.strict_select_ratio`), two
+//     boxes centred in the frame (3 % and 15 % in from it), the 3 % one open at the bottom (a
+//     subject cut off by the picture's bottom edge) and the first `proposals.count` edge-box
+//     proposals (edge_proposals.hpp: boxes that enclose whole edge contours, padded; a drawn
+//     character apart from a second distinct thing beside it), each tried with a quick GrabCut on
+//     a small copy (`choice_size`); a matte under 5 % of the picture is no candidate. The one
+//     whose character and background are most distinct in colour and whose character touches
+//     the frame least (the bottom edge at half weight) is kept (`box_score` in extract.cpp), a
+//     proposal only when it scores `proposals.margin` better than the others.
 //     The centred boxes are tried on a second thread while the regions are found; a thread
 //     with no box left to try runs step 3 ahead for the best box so far (and the thread that
 //     scores the last box runs it for that box if it wins), so the matte does not depend on
@@ -47,8 +50,8 @@ struct ExtractSummary {
   cv::Rect working_box;        // the box that started GrabCut, at full size
   int box_candidates = 0;      // boxes tried (choose_box), 0 when only the regions' box was used
   std::string box_from;        // which candidate won (empty: no choice): "strict-regions",
-                               // "centred", "open-bottom", or "regions" when no candidate
-                               // gave a matte worth scoring
+                               // "centred", "open-bottom", "edge-box", or "regions" when no
+                               // candidate gave a matte worth scoring
   double regions_ms = 0;       // Chan–Vese + region choice, side by side with the box candidates' quick GrabCuts
   double grabcut_ms = 0;       // the working-size GrabCut (and its first pass when no box choice ran)
   bool final_pass_ahead = false;  // the working-size GrabCut ran during the box choice, on the
