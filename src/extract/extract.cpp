@@ -507,17 +507,19 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   };
   side_by_side(
       [&] {
+        std::vector<cv::Rect> proposals;
         try {
           SeededRng task_rng(options.seed);  // this task's thread: k-means of the region choice
           const cv::Mat phases =
               chan_vese_phases(chan_vese_data(small), options.chan_vese, options.split_depth);
           regions = find_character_regions(small, phases, options.regions);
+          if (choosing && regions.box.area() > 0)
+            proposals = edge_box_proposals(quick, options.proposals);
         } catch (...) {
           regions_known_now();  // the other thread must not wait for boxes that never come
           throw;
         }
         if (choosing && regions.box.area() > 0) {
-          const std::vector<cv::Rect> proposals = edge_box_proposals(quick, options.proposals);
           const int ppad = static_cast<int>(
               std::lround(options.proposals.padding * std::max(qsize.width, qsize.height)));
           std::lock_guard<std::mutex> lock(jobs_mutex);

@@ -9,7 +9,8 @@
 //
 // The edge map: the gradient magnitude (Sobel, after a Gaussian of σ = 1 px) of the picture in
 // CIE Lab, the largest of the three channels', times `edge_gain` over its maximum and clipped at 1,
-// thinned by non-maximum suppression across the gradient direction. The orientation map: the
+// thinned by non-maximum suppression across the gradient direction (on the clipped map: an edge
+// above 1 / `edge_gain` of the maximum keeps the width of its plateau). The orientation map: the
 // edge map's own orientation from its second derivatives, O = atan(E_yy · sign(−E_xy) / E_xx)
 // mod π, as Edge Boxes' structured-edge front end computes it. The proposals: Edge Boxes'
 // ranking (its default parameters), less the boxes under `min_share` or over `max_share` of

@@ -223,13 +223,14 @@ TEST(Extract, AHeadInColoursOfItsOwnIsKept) {
 // left to try: for the best box so far, and again for the last box when that one wins. The
 // matte is the one a single thread gives, where the pass runs after the choice. The man: the
 // first pass ahead is kept; the Berkeley photo 376043: the strict regions' box, scored last,
-// wins, and the second is kept.
+// wins, and the second is kept; the dancer: an edge-box proposal wins.
 TEST(Extract, FinalPassRunAheadGivesTheSameMatte) {
   CHARANIM_REQUIRE_SHARED_DATA(data);
   const int threads = cv::getNumThreads();
   for (const auto& [name, ext] :
        {std::pair<std::string, std::string>{"composites/composite_openclipart_man_01", ".jpg"},
-        {"masks/grabcut_376043", ".jpg"}}) {
+        {"masks/grabcut_376043", ".jpg"},
+        {"composites/composite_tuxpaint_woman_dancing", ".jpg"}}) {
     const Truth t = load_truth(data, name, ext);
     ASSERT_FALSE(t.picture.empty());
     cv::setNumThreads(1);
