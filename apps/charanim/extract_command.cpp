@@ -1,6 +1,7 @@
 #include "extract_command.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <iostream>
 #include <optional>
 
@@ -108,6 +109,13 @@ int run_extract(ExtractCli& cli) {
   const ExtractSummary& s = matte.summary;
   if (!cli.report.empty()) {
     auto rect = [](const cv::Rect& r) { return nlohmann::json::array({r.x, r.y, r.width, r.height}); };
+    // box_score is -inf when GrabCut kept too little to score: null in JSON.
+    nlohmann::json candidates = nlohmann::json::array();
+    for (const BoxCandidate& c : s.candidates)
+      candidates.push_back(
+          {{"kind", c.kind},
+           {"box", rect(c.box)},
+           {"score", std::isfinite(c.score) ? nlohmann::json(c.score) : nlohmann::json(nullptr)}});
     nlohmann::json j = {
         {"version", kVersion},
         {"input", {{"path", cli.input}, {"width", image.width()}, {"height", image.height()}}},
@@ -116,6 +124,7 @@ int run_extract(ExtractCli& cli) {
         {"working_box", rect(s.working_box)},
         {"box_from", s.box_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.box_from)},
         {"box_candidates", s.box_candidates},
+        {"candidates", candidates},
         {"final_pass_ahead", s.final_pass_ahead},
         {"area", cv::countNonZero(matte.alpha >= 128)},
         {"phases", s.phases},

@@ -103,16 +103,22 @@ std::vector<cv::Rect> edge_box_proposals(const cv::Mat& bgr, const EdgeProposalO
   boxes_of->setMinBoxArea(static_cast<float>(std::max(1.0, o.min_share * small.total())));
   std::vector<cv::Rect> found;
   boxes_of->getBoundingBoxes(edges, orientation, found);
-  const double back = static_cast<double>(bgr.cols) / small.cols;
+  const double back_x = static_cast<double>(bgr.cols) / small.cols;
+  const double back_y = static_cast<double>(bgr.rows) / small.rows;
   for (const cv::Rect& f : found) {
     const int sides = (f.x <= 1) + (f.y <= 1) + (f.x + f.width >= small.cols - 1) +
                       (f.y + f.height >= small.rows - 1);
     if (f.area() < o.min_share * small.total() || f.area() > o.max_share * small.total() || sides > 1)
       continue;
     // In `bgr`'s pixels, a side on the frame stays on it.
-    const int x0 = static_cast<int>(std::floor(f.x * back)), y0 = static_cast<int>(std::floor(f.y * back));
-    const int x1 = f.x + f.width >= small.cols ? bgr.cols : static_cast<int>(std::ceil((f.x + f.width) * back));
-    const int y1 = f.y + f.height >= small.rows ? bgr.rows : static_cast<int>(std::ceil((f.y + f.height) * back));
+    const int x0 = static_cast<int>(std::floor(f.x * back_x));
+    const int y0 = static_cast<int>(std::floor(f.y * back_y));
+    const int x1 = f.x + f.width >= small.cols
+                       ? bgr.cols
+                       : static_cast<int>(std::ceil((f.x + f.width) * back_x));
+    const int y1 = f.y + f.height >= small.rows
+                       ? bgr.rows
+                       : static_cast<int>(std::ceil((f.y + f.height) * back_y));
     const cv::Rect b = cv::Rect(x0, y0, x1 - x0, y1 - y0) & cv::Rect(0, 0, bgr.cols, bgr.rows);
     // Boxes that overlap a kept one much are the same guess: the next distinct one is tried.
     const bool same = std::any_of(kept.begin(), kept.end(), [&](const cv::Rect& k) {

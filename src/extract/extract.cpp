@@ -381,12 +381,12 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     return in;
   };
   // Which kind of box candidate `best` of the box choice is, as the report names it.
+  auto kind_of = [&](std::size_t i) -> std::string {
+    if (i >= kFirstProposal) return "edge-box";
+    return i == kStrictRegions ? "strict-regions" : i == kOpenBottom ? "open-bottom" : "centred";
+  };
   auto box_from = [&](std::size_t best) -> std::string {
-    if (!std::isfinite(candidates[best].score)) return "regions";
-    if (best >= kFirstProposal) return "edge-box";
-    return best == kStrictRegions ? "strict-regions"
-           : best == kOpenBottom  ? "open-bottom"
-                                  : "centred";
+    return std::isfinite(candidates[best].score) ? kind_of(best) : "regions";
   };
   // The constrained pass's input when candidate `best` has won the box choice (3 below).
   auto chosen_input = [&](std::size_t best) {
@@ -568,9 +568,11 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     if (choosing) {
       won = best_of(std::vector<bool>(candidates.size(), true));
       summary.box_from = box_from(*won);
-      summary.box_candidates =
-          static_cast<int>(std::count_if(candidates.begin(), candidates.end(),
-                                         [](const Candidate& c) { return c.box.area() > 0; }));
+      for (std::size_t i = 0; i < candidates.size(); ++i)
+        if (candidates[i].box.area() > 0)
+          summary.candidates.push_back(
+              {kind_of(i), scale_rect(candidates[i].box, 1.0 / cs, full), candidates[i].score});
+      summary.box_candidates = static_cast<int>(summary.candidates.size());
     } else {
       gc = regions_input();
     }

@@ -136,8 +136,28 @@ TEST(Cli, ExtractReadsTheExtractSectionOfAConfig) {
   ASSERT_EQ(extract("no_choice", "no_choice.json").exit_code, 0);
   EXPECT_EQ(slurp(dir / "plain.png"), slurp(dir / "defaults.png")) << "the saved defaults change nothing";
   // Four boxes of the frame and the regions, and two edge-box proposals.
-  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "plain.json"))["box_candidates"], 6);
+  const nlohmann::json plain = nlohmann::json::parse(slurp(dir / "plain.json"));
+  EXPECT_EQ(plain["box_candidates"], 6);
   EXPECT_EQ(nlohmann::json::parse(slurp(dir / "no_choice.json"))["box_candidates"], 0);
+  // Each box tried is listed with its kind and score; the winner's kind is box_from, and no
+  // candidate of a finite score beats the winner's (a proposal's counts less by its margin).
+  ASSERT_EQ(plain["candidates"].size(), 6u);
+  EXPECT_EQ(plain["candidates"][0]["kind"], "centred");
+  EXPECT_EQ(plain["candidates"][5]["kind"], "edge-box");
+  const double margin = config["extract"]["proposals"]["margin"].get<double>();
+  auto ranked = [&](const nlohmann::json& c) {
+    return c["score"].get<double>() - (c["kind"] == "edge-box" ? margin : 0.0);
+  };
+  double best = -1e9;
+  std::string best_kind;
+  for (const auto& c : plain["candidates"]) {
+    ASSERT_EQ(c["box"].size(), 4u);
+    if (!c["score"].is_null() && ranked(c) > best) {
+      best = ranked(c);
+      best_kind = c["kind"].get<std::string>();
+    }
+  }
+  EXPECT_EQ(plain["box_from"], best_kind);
 
   config["extract"]["working_size"] = 5;  // out of range: one line naming the file, exit 2
   write_text(dir / "bad.json", config.dump());

@@ -31,6 +31,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -43,12 +44,22 @@
 
 namespace charanim {
 
+// One box the box choice tried: its kind (as ExtractSummary::box_from names them), the box at
+// full size and box_score of its quick GrabCut (higher is better; -inf when GrabCut kept too
+// little to score). A proposal's score is before its margin (ExtractOptions::proposals).
+struct BoxCandidate {
+  std::string kind;
+  cv::Rect box;
+  double score = 0;
+};
+
 struct ExtractSummary {
   int phases = 0;              // Chan–Vese phases used
   int regions = 0;             // regions (connected, not specks)
   int character_regions = 0;   // regions chosen as the character
   cv::Rect working_box;        // the box that started GrabCut, at full size
   int box_candidates = 0;      // boxes tried (choose_box), 0 when only the regions' box was used
+  std::vector<BoxCandidate> candidates;  // those boxes, in the order that breaks score ties
   std::string box_from;        // which candidate won (empty: no choice): "strict-regions",
                                // "centred", "open-bottom", "edge-box", or "regions" when no
                                // candidate gave a matte worth scoring
