@@ -376,7 +376,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     in.bgr = working;
     in.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
     in.sure_fg = nearest(regions.character, wsize);
-    in.sure_bg = nearest(regions.background, wsize);
+    if (options.grabcut.background_regions) in.sure_bg = nearest(regions.background, wsize);
     in.likely_fg = nearest(regions.character, wsize);  // with init_with_regions only
     return in;
   };
@@ -407,7 +407,8 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     in.sure_fg = in.likely_fg & nearest(regions.character, wsize);
     cv::Mat near_fg;
     cv::dilate(in.likely_fg, near_fg, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
-    in.sure_bg = nearest(regions.background, wsize) & ~near_fg;
+    if (options.grabcut.background_regions)
+      in.sure_bg = nearest(regions.background, wsize) & ~near_fg;
     return in;
   };
   // The best box among `candidates` by box_score, a proposal's less proposals.margin, the
@@ -549,7 +550,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   std::optional<std::size_t> won;  // the box choice's winner
   if (options.hint_rect) {
     gc.box = scale_rect(*options.hint_rect & frame, ws, wsize);
-    gc.sure_bg = nearest(regions.background, wsize);
+    if (options.grabcut.background_regions) gc.sure_bg = nearest(regions.background, wsize);
     cv::Mat inside(wsize, CV_8U, cv::Scalar(0));
     inside(gc.box).setTo(255);
     gc.sure_fg = nearest(regions.character, wsize) & inside;
@@ -604,7 +605,9 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
 
   // 4. Full size: upsample, snap to the picture's edges and soften the boundary.
   const auto t2 = Clock::now();
-  const cv::Mat hard = wsize == full ? hard_small : resize_mask(hard_small, full);
+  const cv::Mat hard = wsize == full
+                           ? hard_small
+                           : band_refine(image.bgr, resize_mask(hard_small, full), options.grabcut);
   matte.alpha = soft_alpha(hard, image.bgr, 1.0 / ws, options.soft);
   matte.box = bounding_box(matte.alpha);
   if (matte.box.area() == 0) throw Error(ErrorCode::nothing_to_animate, "no character found");

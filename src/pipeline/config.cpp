@@ -72,10 +72,13 @@ template <class V> void fields(V& v, GrabCutRefineOptions& o) {
   v("mask_iterations", o.mask_iterations);
   v("interior_erosion", o.interior_erosion);
   v("constrain", o.constrain);
+  v("background_regions", o.background_regions);
   v("init_with_regions", o.init_with_regions);
   v("piece_fraction", o.piece_fraction);
   v("piece_gap", o.piece_gap);
   v("hole_fraction", o.hole_fraction);
+  v("band", o.band);
+  v("band_iterations", o.band_iterations);
 }
 
 template <class V> void fields(V& v, SoftAlphaOptions& o) {

@@ -16,7 +16,8 @@
 // `coarse_fg` is given — the character from a first pass on a smaller copy, which the box choice
 // in extract.cpp has already run — it is upsampled to start the constrained pass as GC_PR_FGD
 // and the first pass is skipped. Both passes run on a reduced copy (`working_size`); the
-// full-size boundary is then recovered by soft_alpha()'s guided filter in a band around it.
+// full-size boundary is then solved again by GrabCut in a band around it (band_refine) and
+// softened by soft_alpha()'s guided filter.
 
 #include <optional>
 #include <string>
@@ -30,6 +31,12 @@ struct GrabCutRefineOptions {
   int mask_iterations = 2;        // GrabCut iterations with the region constraints
   double interior_erosion = 0.015;// erosion of region interiors, share of the long side (≥ 1 px)
   bool constrain = true;          // run the constrained second pass
+  // The eroded background regions become definite background too (extract.cpp; a --mask's
+  // outside always does). Off: a part of the character in colours of a background region (dark
+  // boots like the rock's shadows, a hat like the sky) was held out by it wherever the first
+  // pass had left it out. Mean IoU on masks/ (single-subject) and composites/, no band: on
+  // 0.755 (0.801) / 0.832, off 0.761 (0.809) / 0.833.
+  bool background_regions = false;
   bool init_with_regions = false; // first pass from `likely_fg` inside the box (else the bare box); measured: composites 0.456 → 0.481 mean IoU, off until measured on masks
   double piece_fraction = 0.1;    // a piece of the result joins the largest if ≥ this × its area (1 = largest only)
   double piece_gap = 0.04;        // … and within this share of the long side of the kept pieces
@@ -37,6 +44,16 @@ struct GrabCutRefineOptions {
   // the sky is part of the character, and so is a button like the wall (the drawn cartoon:
   // IoU 0.985, eye whites inside); a gap between an arm and the body is larger and stays open.
   double hole_fraction = 0.02;
+  // Full-size refinement (band_refine): half-width of the band around the upsampled boundary
+  // where GrabCut runs again at full size, share of the long side (0 = none), and its iterations.
+  // Mean IoU on masks/ (single-subject) / composites/ and the median time ratio to GrabCut with
+  // the true box on composites/: no band 0.761 (0.809) / 0.833, 0.50; 0.02 × 1 iteration 0.764
+  // (0.812) / 0.836, 0.60; 0.02 × 2 0.765 (0.813) / 0.835; 0.04 × 2 (with the background regions)
+  // 0.761 (0.808) / 0.839. The working-size pass run at full size instead (with the background
+  // regions, no band) gives 0.767 (0.815) / 0.847; with no region constraints at all, 0.775
+  // (0.824) / 0.856 at a time ratio of 0.92.
+  double band = 0.02;
+  int band_iterations = 1;
   std::optional<std::string> validate() const;
 };
 
@@ -55,6 +72,17 @@ struct GrabCutInput {
 // `hole_fraction` > 0 (without_small_holes). Throws Error(nothing_to_animate) when GrabCut keeps
 // nothing.
 cv::Mat grabcut_refine(const GrabCutInput& input, const GrabCutRefineOptions& options);
+
+// Coarse-to-fine, the fine step: `hard` (CV_8U 0/255 at `bgr`'s size, upsampled from a solve on a
+// smaller copy) is refined by GrabCut at full size in a band of `options.band` × the long side
+// on either side of its boundary (GC_INIT_WITH_MASK, `band_iterations`): inside the band the
+// labels are free (starting from `hard`'s), beyond it they are definite — the character's
+// interior foreground, the rest background. GrabCut runs on the band's bounding box only, so
+// its colour models are the character's and its surroundings'. The small copy cannot hold
+// what is a pixel or two wide there (a thin leg, a hand, the gap under an arm); the band
+// takes back what lies near the coarse boundary. Then character_pieces and without_small_holes
+// as in grabcut_refine. Returns `hard` when the band is 0 or GrabCut fails.
+cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefineOptions& options);
 
 // The character's pieces of a hard mask: its largest 8-connected piece, joined by every piece of
 // at least `piece_fraction` × that area within `piece_gap` × the long side of a kept piece.

@@ -112,6 +112,38 @@ TEST(GrabCutRefine, ACoarseCharacterStartsTheConstrainedPass) {
   EXPECT_EQ(cv::countNonZero(speck != grabcut_refine(in, o)), 0);
 }
 
+// A character (a red disc with a thin arm, 3 px wide) on a noisy green-grey background; the
+// matte solved at a quarter of the size is blocky and has lost the arm.
+TEST(GrabCutBand, TheFullSizeBandTakesBackWhatTheSmallCopyLost) {
+  cv::Mat bgr(240, 320, CV_8UC3);
+  cv::RNG rng(7);
+  rng.fill(bgr, cv::RNG::UNIFORM, cv::Scalar(60, 90, 60), cv::Scalar(110, 140, 110));
+  cv::Mat truth(bgr.size(), CV_8U, cv::Scalar(0));
+  cv::circle(truth, {160, 120}, 70, cv::Scalar(255), cv::FILLED);
+  cv::rectangle(truth, {229, 118}, {238, 120}, cv::Scalar(255), cv::FILLED);  // the arm, 10 x 3 px
+  bgr.setTo(cv::Scalar(40, 40, 200), truth);
+  cv::Mat quarter;
+  cv::resize(truth, quarter, {80, 60}, 0, 0, cv::INTER_AREA);
+  cv::Mat coarse;
+  cv::resize(quarter >= 128, coarse, truth.size(), 0, 0, cv::INTER_NEAREST);
+  const cv::Mat arm = truth & ~coarse;
+  ASSERT_LT(cv::countNonZero(coarse & arm), 1);
+  GrabCutRefineOptions o;
+  o.band = 0.03;  // 10 px either side
+  const cv::Mat fine = band_refine(bgr, coarse, o);
+  EXPECT_LT(iou(coarse, truth), 0.985);
+  EXPECT_GT(iou(fine, truth), 0.995);
+  EXPECT_GT(cv::countNonZero(fine & arm), 0.9 * cv::countNonZero(arm));
+  // Beyond the band nothing changes: a character region far from the coarse boundary stays out.
+  cv::Mat far_off = coarse.clone();
+  cv::circle(far_off, {160, 120}, 30, cv::Scalar(0), cv::FILLED);  // a hole; its middle is 20 px
+                                                                   // beyond the band
+  EXPECT_EQ(cv::countNonZero(band_refine(bgr, far_off, o)(cv::Rect(150, 110, 20, 20))), 0);
+  // No band: the matte is returned as it is.
+  o.band = 0;
+  EXPECT_EQ(cv::countNonZero(band_refine(bgr, coarse, o) != coarse), 0);
+}
+
 TEST(GrabCutRefine, PieceAndHoleOptionsAreValidated) {
   GrabCutRefineOptions o;
   EXPECT_FALSE(o.validate());
@@ -122,6 +154,12 @@ TEST(GrabCutRefine, PieceAndHoleOptionsAreValidated) {
   EXPECT_TRUE(o.validate());
   o = {};
   o.hole_fraction = 0.9;
+  EXPECT_TRUE(o.validate());
+  o = {};
+  o.band = 0.5;
+  EXPECT_TRUE(o.validate());
+  o = {};
+  o.band_iterations = 0;
   EXPECT_TRUE(o.validate());
 }
 
