@@ -16,8 +16,9 @@
 // `coarse_fg` is given — the character from a first pass on a smaller copy, which the box choice
 // in extract.cpp has already run — it is upsampled to start the constrained pass as GC_PR_FGD
 // and the first pass is skipped. Both passes run on a reduced copy (`working_size`); the
-// full-size boundary is then solved again by GrabCut in a band around it (band_refine) and
-// softened by soft_alpha()'s guided filter.
+// full-size boundary is then recovered by soft_alpha()'s guided filter in a band around it, and,
+// with `band` > 0 (off by default, measured below), solved again by GrabCut at full size in a
+// band around it first (band_refine).
 
 #include <optional>
 #include <string>
@@ -51,8 +52,11 @@ struct GrabCutRefineOptions {
   // (0.812) / 0.836, 0.60; 0.02 × 2 0.765 (0.813) / 0.835; 0.04 × 2 (with the background regions)
   // 0.761 (0.808) / 0.839. The working-size pass run at full size instead (with the background
   // regions, no band) gives 0.767 (0.815) / 0.847; with no region constraints at all, 0.775
-  // (0.824) / 0.856 at a time ratio of 0.92.
-  double band = 0.02;
+  // (0.824) / 0.856 at a time ratio of 0.92. Off by default: GrabCut's time is its whole frame's
+  // (the band's bounding box, the character's box, is a graph of all its pixels), so the band
+  // costs about a fifth more time (docs/evaluation.md at 62f59d9: time ratio 0.62 / 0.61 on
+  // masks/ / composites/) for 0.003 of IoU; 0.02 is the setting measured for it.
+  double band = 0.0;
   int band_iterations = 1;
   std::optional<std::string> validate() const;
 };
