@@ -16,9 +16,8 @@
 // `coarse_fg` is given — the character from a first pass on a smaller copy, which the box choice
 // in extract.cpp has already run — it is upsampled to start the constrained pass as GC_PR_FGD
 // and the first pass is skipped. Both passes run on a reduced copy (`working_size`); the
-// full-size boundary is then recovered by soft_alpha()'s guided filter in a band around it, and,
-// with `band` > 0 (off by default, measured below), solved again by GrabCut at full size in a
-// band around it first (band_refine).
+// full-size boundary is then solved again by GrabCut at full size in a band around it
+// (band_refine, `band`) and softened by soft_alpha()'s guided filter.
 
 #include <optional>
 #include <string>
@@ -52,11 +51,14 @@ struct GrabCutRefineOptions {
   // (0.812) / 0.836, 0.60; 0.02 × 2 0.765 (0.813) / 0.835; 0.04 × 2 (with the background regions)
   // 0.761 (0.808) / 0.839. The working-size pass run at full size instead (with the background
   // regions, no band) gives 0.767 (0.815) / 0.847; with no region constraints at all, 0.775
-  // (0.824) / 0.856 at a time ratio of 0.92. Off by default: GrabCut's time is its whole frame's
-  // (the band's bounding box, the character's box, is a graph of all its pixels), so the band
-  // costs about a fifth more time (docs/evaluation.md at 62f59d9: time ratio 0.62 / 0.61 on
-  // masks/ / composites/) for 0.003 of IoU; 0.02 is the setting measured for it.
-  double band = 0.0;
+  // (0.824) / 0.856 at a time ratio of 0.92. The band costs about a fifth more time: GrabCut's
+  // time is its whole rectangle's (every pixel of the band's bounding box, the character's box,
+  // is a graph node). scripts/evaluate.sh with and without it (at commits 62f59d9, d43e85c):
+  // median time ratio on masks/ / composites/ 0.62 / 0.61 against 0.46 / 0.51; but without it
+  // the mattes of the portraits move so that mirror mode's median ghosting ratio (issue 6's
+  // guard, at most 0.8) goes 0.793 → 0.801, behind the circular RBF's 0.798, and two-pose EPE
+  // 2.218 → 2.347 px.
+  double band = 0.02;
   int band_iterations = 1;
   std::optional<std::string> validate() const;
 };

@@ -129,7 +129,7 @@ TEST(GrabCutBand, TheFullSizeBandTakesBackWhatTheSmallCopyLost) {
   const cv::Mat arm = truth & ~coarse;
   ASSERT_LT(cv::countNonZero(coarse & arm), 1);
   GrabCutRefineOptions o;
-  o.band = 0.03;  // 10 px either side (the default is none)
+  o.band = 0.03;  // 10 px either side
   const cv::Mat fine = band_refine(bgr, coarse, o);
   EXPECT_LT(iou(coarse, truth), 0.985);
   EXPECT_GT(iou(fine, truth), 0.995);
