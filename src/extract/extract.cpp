@@ -603,7 +603,8 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
     summary.grabcut_ms = ms_since(t1);
   }
 
-  // 4. Full size: upsample, snap to the picture's edges and soften the boundary.
+  // 4. Full size: upsample, solve the band around the boundary again (band_refine), snap to the
+  // picture's edges and soften the boundary.
   const auto t2 = Clock::now();
   const cv::Mat hard = wsize == full
                            ? hard_small

@@ -68,7 +68,7 @@ struct ExtractSummary {
   bool final_pass_ahead = false;  // the working-size GrabCut ran during the box choice, on the
                                   // thread that had no box left to try, for the box that won
                                   // (then grabcut_ms overlaps regions_ms)
-  double refine_ms = 0;        // full-size upsampling and soft alpha
+  double refine_ms = 0;  // full size: upsampling, the band GrabCut (grabcut.band) and soft alpha
   double total_ms = 0;         // the whole extraction
 };
 
