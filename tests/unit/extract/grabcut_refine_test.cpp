@@ -126,8 +126,11 @@ TEST(GrabCutBand, TheFullSizeBandTakesBackWhatTheSmallCopyLost) {
   cv::resize(truth, quarter, {80, 60}, 0, 0, cv::INTER_AREA);
   cv::Mat coarse;
   cv::resize(quarter >= 128, coarse, truth.size(), 0, 0, cv::INTER_NEAREST);
-  const cv::Mat arm = truth & ~coarse;
-  ASSERT_LT(cv::countNonZero(coarse & arm), 1);
+  cv::Mat arm(truth.size(), CV_8U, cv::Scalar(0));
+  cv::rectangle(arm, {231, 118}, {238, 120}, cv::Scalar(255),
+                cv::FILLED);  // the arm beyond the disc
+  ASSERT_LT(cv::countNonZero(coarse & arm), 0.5 * cv::countNonZero(arm))
+      << "the small copy lost it";
   GrabCutRefineOptions o;
   o.band = 0.03;  // 10 px either side
   const cv::Mat fine = band_refine(bgr, coarse, o);
