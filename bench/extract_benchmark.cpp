@@ -1,6 +1,7 @@
 // Extraction speed (METRICS.md "Extraction", "extract ms"): the whole automatic extraction stage
 // beside its peer, cv::grabCut given a box (5 iterations, GC_INIT_WITH_RECT), on the same real
-// pictures from ../shared/data/masks in the same run. Report the ratio of medians.
+// pictures from ../shared/data/masks in the same run. Report the ratio of medians. BM_BandRefine
+// and BM_GrabCutOnBandBox time step 4's full-size band against cv::grabCut on the band's box.
 //
 //   bench/extract_benchmark --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 
@@ -14,6 +15,7 @@
 
 #include "charanim/core/random.hpp"
 #include "charanim/extract/extract.hpp"
+#include "charanim/extract/grabcut_refine.hpp"
 #include "charanim/io/image_io.hpp"
 
 namespace {
@@ -80,6 +82,71 @@ void BM_GrabCutBox5(benchmark::State& state) {
   state.SetLabel(pic.name);
 }
 
+// The full-size band of step 4 (band_refine) beside its baseline, cv::grabCut run on the band's
+// bounding box with definite labels outside the band (the same energy; what band_refine did
+// before it made only the band's pixels graph nodes). The matte to refine is the truth solved at
+// 320 px and upsampled, so both refine the same boundary.
+struct BandCase {
+  const Picture* pic = nullptr;
+  cv::Mat coarse;
+};
+
+BandCase band_case(std::int64_t index) {
+  BandCase c;
+  const auto& pics = pictures();
+  if (pics.empty()) return c;
+  c.pic = &pics[static_cast<size_t>(index) % pics.size()];
+  const fs::path folder = fs::path(CHARANIM_SHARED_DATA) / "masks";
+  const cv::Mat truth =
+      cv::imread((folder / (c.pic->name + ".mask.png")).string(), cv::IMREAD_GRAYSCALE) >= 128;
+  const double s = 320.0 / std::max(truth.cols, truth.rows);
+  cv::Mat small;
+  cv::resize(truth, small, cv::Size(), s, s, cv::INTER_AREA);
+  cv::resize(small >= 128, c.coarse, truth.size(), 0, 0, cv::INTER_NEAREST);
+  return c;
+}
+
+void BM_BandRefine(benchmark::State& state) {
+  const BandCase c = band_case(state.range(0));
+  if (!c.pic) {
+    state.SkipWithError("../shared/data/masks not found");
+    return;
+  }
+  const charanim::GrabCutRefineOptions o;
+  for (auto _ : state) {
+    charanim::SeededRng rng(1);
+    cv::Mat m = charanim::band_refine(c.pic->image.bgr, c.coarse, o);
+    benchmark::DoNotOptimize(m.data);
+  }
+  state.SetLabel(c.pic->name);
+}
+
+void BM_GrabCutOnBandBox(benchmark::State& state) {
+  const BandCase c = band_case(state.range(0));
+  if (!c.pic) {
+    state.SkipWithError("../shared/data/masks not found");
+    return;
+  }
+  const charanim::GrabCutRefineOptions o;
+  const cv::Mat& bgr = c.pic->image.bgr;
+  const double b = std::lround(o.band * std::max(bgr.cols, bgr.rows));
+  for (auto _ : state) {
+    charanim::SeededRng rng(1);
+    cv::Mat d_in, d_out;
+    cv::distanceTransform(c.coarse, d_in, cv::DIST_L2, 3);
+    cv::distanceTransform(~c.coarse, d_out, cv::DIST_L2, 3);
+    const cv::Mat band = (c.coarse & (d_in <= b)) | (~c.coarse & (d_out <= b));
+    const cv::Rect roi = cv::boundingRect(band);
+    cv::Mat mask(roi.size(), CV_8U, cv::Scalar(cv::GC_BGD)), bgd, fgd;
+    mask.setTo(cv::GC_FGD, c.coarse(roi));
+    mask.setTo(cv::GC_PR_BGD, band(roi) & ~c.coarse(roi));
+    mask.setTo(cv::GC_PR_FGD, band(roi) & c.coarse(roi));
+    cv::grabCut(bgr(roi), mask, cv::Rect(), bgd, fgd, o.band_iterations, cv::GC_INIT_WITH_MASK);
+    benchmark::DoNotOptimize(mask.data);
+  }
+  state.SetLabel(c.pic->name);
+}
+
 // The same extraction on the picture scaled to one megapixel (the ≤ 1.5 s target).
 void BM_ExtractOneMegapixel(benchmark::State& state) {
   const auto& pics = pictures();
@@ -100,6 +167,8 @@ void BM_ExtractOneMegapixel(benchmark::State& state) {
 
 BENCHMARK(BM_Extract)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GrabCutBox5)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_BandRefine)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GrabCutOnBandBox)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ExtractOneMegapixel)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -168,31 +168,4 @@ cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
                              o.hole_fraction);
 }
 
-cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefineOptions& o) {
-  ensure_valid(o);
-  CHARANIM_ASSERT(bgr.type() == CV_8UC3 && hard.type() == CV_8UC1 && hard.size() == bgr.size());
-  const int b = static_cast<int>(std::lround(o.band * std::max(bgr.cols, bgr.rows)));
-  if (b < 1 || cv::countNonZero(hard) == 0) return hard;
-  // Distance of each pixel to the other label: within b of the boundary is the band.
-  cv::Mat d_in, d_out;
-  cv::distanceTransform(hard, d_in, cv::DIST_L2, 3);
-  cv::distanceTransform(~hard, d_out, cv::DIST_L2, 3);
-  const cv::Mat band = (hard & (d_in <= b)) | (~hard & (d_out <= b));
-  const cv::Rect roi = cv::boundingRect(band);
-  if (roi.width < 2 || roi.height < 2) return hard;
-  cv::Mat mask(roi.size(), CV_8U, cv::Scalar(cv::GC_BGD));
-  mask.setTo(cv::GC_FGD, hard(roi));
-  mask.setTo(cv::GC_PR_BGD, band(roi) & ~hard(roi));
-  mask.setTo(cv::GC_PR_FGD, band(roi) & hard(roi));
-  try {
-    run_grabcut(bgr(roi), mask, cv::Rect(), o.band_iterations, cv::GC_INIT_WITH_MASK);
-  } catch (const Error&) {
-    return hard;  // both labels are present, but GrabCut may still find too few samples of one
-  }
-  cv::Mat out(hard.size(), CV_8U, cv::Scalar(0));
-  out(roi).setTo(255, (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD));
-  if (cv::countNonZero(out) == 0) return hard;
-  return without_small_holes(character_pieces(out, o.piece_fraction, o.piece_gap), o.hole_fraction);
-}
-
 }  // namespace charanim

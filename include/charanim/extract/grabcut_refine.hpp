@@ -51,10 +51,11 @@ struct GrabCutRefineOptions {
   // (0.812) / 0.836, 0.60; 0.02 × 2 0.765 (0.813) / 0.835; 0.04 × 2 (with the background regions)
   // 0.761 (0.808) / 0.839. The working-size pass run at full size instead (with the background
   // regions, no band) gives 0.767 (0.815) / 0.847; with no region constraints at all, 0.775
-  // (0.824) / 0.856 at a time ratio of 0.92. The band costs about a fifth more time: GrabCut's
-  // time is its whole rectangle's (every pixel of the band's bounding box, the character's box,
-  // is a graph node). scripts/evaluate.sh with and without it (at commits 62f59d9, d43e85c):
-  // median time ratio on masks/ / composites/ 0.62 / 0.61 against 0.46 / 0.51; but without it
+  // (0.824) / 0.856 at a time ratio of 0.92. The band costs about a fifth more time.
+  // scripts/evaluate.sh with and without it (at commits 62f59d9, d43e85c, when cv::grabCut ran
+  // on the band's bounding box, every pixel of it a graph node): median time ratio on masks/ /
+  // composites/ 0.62 / 0.61 against 0.46 / 0.51; only the band's pixels are nodes now
+  // (bench/extract_benchmark BM_BandRefine against BM_GrabCutOnBandBox). But without it
   // the mattes of the portraits move so that mirror mode's median ghosting ratio (issue 6's
   // guard, at most 0.8) goes 0.793 → 0.801, behind the circular RBF's 0.798, and two-pose EPE
   // 2.218 → 2.347 px.
@@ -80,14 +81,17 @@ struct GrabCutInput {
 cv::Mat grabcut_refine(const GrabCutInput& input, const GrabCutRefineOptions& options);
 
 // Coarse-to-fine, the fine step: `hard` (CV_8U 0/255 at `bgr`'s size, upsampled from a solve on a
-// smaller copy) is refined by GrabCut at full size in a band of `options.band` × the long side
-// on either side of its boundary (GC_INIT_WITH_MASK, `band_iterations`): inside the band the
-// labels are free (starting from `hard`'s), beyond it they are definite — the character's
-// interior foreground, the rest background. GrabCut runs on the band's bounding box only, so
-// its colour models are the character's and its surroundings'. The small copy cannot hold
-// what is a pixel or two wide there (a thin leg, a hand, the gap under an arm); the band
-// takes back what lies near the coarse boundary. Then character_pieces and without_small_holes
-// as in grabcut_refine. Returns `hard` when the band is 0 or GrabCut fails.
+// smaller copy) is refined at full size by GrabCut's energy in a band of `options.band` × the long
+// side on either side of its boundary (`band_iterations` of GrabCut's model refit and cut):
+// inside the band the labels are free (starting from `hard`'s), beyond it they are fixed — the
+// character's interior foreground, the rest background. Only the band's pixels are graph nodes
+// (src/extract/band_refine.cpp; cv::grabCut would make every pixel of the band's bounding box
+// one); the colour models and β are fitted on the band's bounding box as cv::grabCut given that
+// box fits them, so the matte is the one cv::grabCut on the box gives. The small copy cannot hold
+// what is a pixel or two wide there (a thin leg, a hand, the gap under an arm); the band takes back
+// what lies near the coarse boundary. Then character_pieces and without_small_holes as in
+// grabcut_refine. Returns `hard` when the band is 0 or one label has too few pixels for its colour
+// model.
 cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefineOptions& options);
 
 // The character's pieces of a hard mask: its largest 8-connected piece, joined by every piece of

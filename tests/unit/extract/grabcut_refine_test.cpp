@@ -147,6 +147,54 @@ TEST(GrabCutBand, TheFullSizeBandTakesBackWhatTheSmallCopyLost) {
   EXPECT_EQ(cv::countNonZero(band_refine(bgr, coarse, o) != coarse), 0);
 }
 
+// The band is GrabCut's energy with the labels beyond the band fixed, and its colour models are
+// fitted as cv::grabCut fits them on the band's bounding box: cv::grabCut run on that box, with
+// definite labels outside the band, must find the same matte.
+TEST(GrabCutBand, SolvesWhatGrabCutOnTheBandsBoxSolves) {
+  cv::Mat bgr(300, 400, CV_8UC3);
+  cv::RNG rng(11);
+  rng.fill(bgr, cv::RNG::NORMAL, cv::Scalar(90, 120, 100), cv::Scalar(25, 25, 25));
+  cv::Mat truth(bgr.size(), CV_8U, cv::Scalar(0));
+  cv::ellipse(truth, {200, 150}, {110, 80}, 20, 0, 360, cv::Scalar(255), cv::FILLED);
+  cv::rectangle(truth, {290, 60}, {296, 150}, cv::Scalar(255), cv::FILLED);  // a pole, 7 px
+  cv::Mat fg(bgr.size(), CV_8UC3);
+  rng.fill(fg, cv::RNG::NORMAL, cv::Scalar(60, 60, 190), cv::Scalar(25, 25, 25));
+  fg.copyTo(bgr, truth);
+  cv::Mat small, coarse;
+  cv::resize(truth, small, {100, 75}, 0, 0, cv::INTER_AREA);
+  cv::resize(small >= 128, coarse, truth.size(), 0, 0, cv::INTER_NEAREST);
+  GrabCutRefineOptions o;
+  o.band = 0.03;  // 12 px either side
+  o.band_iterations = 2;
+  o.hole_fraction = 0;
+  o.piece_fraction = 0;
+  cv::theRNG().state = 5;  // both k-means from the same state
+  const cv::Mat ours = band_refine(bgr, coarse, o);
+
+  // The same band, free for cv::grabCut on its bounding box, every other pixel definite.
+  cv::Mat d_in, d_out;
+  cv::distanceTransform(coarse, d_in, cv::DIST_L2, 3);
+  cv::distanceTransform(~coarse, d_out, cv::DIST_L2, 3);
+  const cv::Mat band = (coarse & (d_in <= 12)) | (~coarse & (d_out <= 12));
+  const cv::Rect roi = cv::boundingRect(band);
+  cv::Mat mask(roi.size(), CV_8U, cv::Scalar(cv::GC_BGD)), bgd, fgd;
+  mask.setTo(cv::GC_FGD, coarse(roi));
+  mask.setTo(cv::GC_PR_BGD, band(roi) & ~coarse(roi));
+  mask.setTo(cv::GC_PR_FGD, band(roi) & coarse(roi));
+  cv::theRNG().state = 5;
+  cv::grabCut(bgr(roi), mask, cv::Rect(), bgd, fgd, 2, cv::GC_INIT_WITH_MASK);
+  cv::Mat theirs = coarse.clone();
+  theirs(roi).setTo(0);
+  theirs(roi).setTo(255, (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD));
+
+  // Measured: coarse 0.973, refined 0.985 (the noise leaves GrabCut's boundary ragged).
+  EXPECT_LT(iou(coarse, truth), 0.975);  // the small copy lost the pole's width and the rim
+  EXPECT_GT(iou(ours, truth), iou(coarse, truth) + 0.01);
+  // The same matte: at most 1 in 1,000 of the band's pixels labelled otherwise (a minimum cut
+  // need not be unique).
+  EXPECT_LE(cv::countNonZero(ours != theirs) / static_cast<double>(cv::countNonZero(band)), 0.001);
+}
+
 TEST(GrabCutRefine, PieceAndHoleOptionsAreValidated) {
   GrabCutRefineOptions o;
   EXPECT_FALSE(o.validate());
