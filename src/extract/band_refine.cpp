@@ -141,8 +141,14 @@ struct LabelSamples {
   }
 
   // GrabCut's assign-then-learn step.
+  // The assignment runs on all cores (each sample's own); the sums of the fit in sample order.
   void refit() {
-    for (std::size_t i = 0; i < colour.size(); ++i) component[i] = model.likeliest(colour[i]);
+    cv::parallel_for_(cv::Range(0, static_cast<int>(colour.size())), [&](const cv::Range& r) {
+      for (int i = r.start; i < r.end; ++i) {
+        const auto j = static_cast<std::size_t>(i);
+        component[j] = model.likeliest(colour[j]);
+      }
+    });
     model.fit(colour, component);
   }
 };
@@ -227,18 +233,21 @@ cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefine
   // The smoothness weights of each node's eight neighbours (eq. 11), 0 beyond the picture.
   const double beta = contrast_beta(bgr, grid, roi);
   std::vector<std::array<double, 8>> smooth(nodes.size());
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    const cv::Point p = nodes[i];
-    const cv::Vec3b c = img.at<cv::Vec3b>(p);
-    for (int k = 0; k < 8; ++k) {
-      const cv::Point q = p + kNeighbours[k];
-      const bool inside = q.x >= 0 && q.y >= 0 && q.x < roi.width && q.y < roi.height;
-      const double dist = kNeighbours[k].x != 0 && kNeighbours[k].y != 0 ? std::sqrt(2.0) : 1.0;
-      smooth[i][k] =
-          inside ? kGamma / dist * std::exp(-beta * squared_difference(c, img.at<cv::Vec3b>(q)))
-                 : 0.0;
+  const int n_nodes = static_cast<int>(nodes.size());
+  cv::parallel_for_(cv::Range(0, n_nodes), [&](const cv::Range& r) {
+    for (int i = r.start; i < r.end; ++i) {
+      const cv::Point p = nodes[static_cast<std::size_t>(i)];
+      const cv::Vec3b c = img.at<cv::Vec3b>(p);
+      for (int k = 0; k < 8; ++k) {
+        const cv::Point q = p + kNeighbours[k];
+        const bool inside = q.x >= 0 && q.y >= 0 && q.x < roi.width && q.y < roi.height;
+        const double dist = kNeighbours[k].x != 0 && kNeighbours[k].y != 0 ? std::sqrt(2.0) : 1.0;
+        smooth[static_cast<std::size_t>(i)][k] =
+            inside ? kGamma / dist * std::exp(-beta * squared_difference(c, img.at<cv::Vec3b>(q)))
+                   : 0.0;
+      }
     }
-  }
+  });
 
   LabelSamples fg, bg;
   gather(fg, bg);
@@ -255,15 +264,23 @@ cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefine
     }
     fg.refit();
     bg.refit();
+    // Data term, on all cores: cutting the source link labels the pixel background, and costs
+    // −log p_bg.
+    std::vector<std::array<double, 2>> data(nodes.size());
+    cv::parallel_for_(cv::Range(0, n_nodes), [&](const cv::Range& r) {
+      for (int i = r.start; i < r.end; ++i) {
+        const cv::Vec3b c8 = img.at<cv::Vec3b>(nodes[static_cast<std::size_t>(i)]);
+        const cv::Vec3d c(c8[0], c8[1], c8[2]);
+        data[static_cast<std::size_t>(i)] = {-std::log(std::max(bg.model.density(c), 1e-300)),
+                                             -std::log(std::max(fg.model.density(c), 1e-300))};
+      }
+    });
     graph.create(static_cast<unsigned>(nodes.size()), static_cast<unsigned>(8 * nodes.size()));
     for (std::size_t i = 0; i < nodes.size(); ++i) {
       const int v = graph.addVtx();
       const cv::Point p = nodes[i];
-      const cv::Vec3b c8 = img.at<cv::Vec3b>(p);
-      const cv::Vec3d c(c8[0], c8[1], c8[2]);
-      // Data term: cutting the source link labels the pixel background, and costs −log p_bg.
-      double to_source = -std::log(std::max(bg.model.density(c), 1e-300));
-      double to_sink = -std::log(std::max(fg.model.density(c), 1e-300));
+      double to_source = data[i][0];
+      double to_sink = data[i][1];
       for (int k = 0; k < 8; ++k) {
         if (smooth[i][k] == 0) continue;
         const cv::Point q = p + kNeighbours[k];
