@@ -142,7 +142,11 @@ void BM_GrabCutOnBandBox(benchmark::State& state) {
     mask.setTo(cv::GC_PR_BGD, band(roi) & ~c.coarse(roi));
     mask.setTo(cv::GC_PR_FGD, band(roi) & c.coarse(roi));
     cv::grabCut(bgr(roi), mask, cv::Rect(), bgd, fgd, o.band_iterations, cv::GC_INIT_WITH_MASK);
-    benchmark::DoNotOptimize(mask.data);
+    cv::Mat out(bgr.size(), CV_8U, cv::Scalar(0));  // and the same pieces and holes rules
+    out(roi).setTo(255, (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD));
+    out = charanim::without_small_holes(
+        charanim::character_pieces(out, o.piece_fraction, o.piece_gap), o.hole_fraction);
+    benchmark::DoNotOptimize(out.data);
   }
   state.SetLabel(c.pic->name);
 }

@@ -19,13 +19,13 @@
 // band's bounding box, which is what cv::grabCut was given here before: k-means (KMEANS_PP,
 // 10 iterations) per label, the background's first, then per iteration one hard assignment of
 // each pixel to its likeliest component and a refit (GrabCut's "assign GMM components", "learn
-// GMM parameters"); β is that box's too. So the matte is the one cv::grabCut on the box gives
-// (the same bytes on twopose/'s blue girl, A and B), at the cost of a max-flow over the band
-// instead of the box. Measured and left out: the colour models and β of the whole picture, on a
-// grid of 20,000 samples, raise mean IoU on masks/ (single-subject) / composites/ from 0.764
-// (0.812) / 0.836 to 0.767 (0.816) / 0.839, but move two-pose EPE (issue 6's guard, at most
-// 2.5 px) from 2.22 to 2.65 px: the blue girl's pair goes 5.8 → 8.7 px on hard mattes that
-// differ in 18 pixels, a sensitivity of the correspondence stage, not of the mattes.
+// GMM parameters"); β is that box's too. So the matte is the one cv::grabCut on the box gives, up
+// to rounding at near-ties (the same bytes on twopose/'s blue girl, A and B), at the cost of a
+// max-flow over the band instead of the box. Measured and left out: the colour models and β of the
+// whole picture, on a grid of 20,000 samples, raise mean IoU on masks/ (single-subject) /
+// composites/ from 0.764 (0.812) / 0.836 to 0.767 (0.816) / 0.839, but move two-pose EPE (issue 6's
+// guard, at most 2.5 px) from 2.22 to 2.65 px: the blue girl's pair goes 5.8 → 8.7 px on hard
+// mattes that differ in 18 pixels, a sensitivity of the correspondence stage, not of the mattes.
 
 #include <algorithm>
 #include <array>
@@ -85,17 +85,18 @@ class ColourMixture {
     }
   }
 
-  // π_k N(c; μ_k, Σ_k) up to the shared constant.
+  // N(c; μ_k, Σ_k) up to the shared constant, 0 for an empty component.
   double component_density(int k, const cv::Vec3d& c) const {
     if (weight_[k] <= 0) return 0.0;
     const cv::Vec3d d = c - mean_[k];
     const double q = d.dot(inverse_[k] * d);
-    return weight_[k] * scale_[k] * std::exp(-0.5 * q);
+    return scale_[k] * std::exp(-0.5 * q);
   }
 
+  // Σ_k π_k N(c; μ_k, Σ_k).
   double density(const cv::Vec3d& c) const {
     double p = 0;
-    for (int k = 0; k < kComponents; ++k) p += component_density(k, c);
+    for (int k = 0; k < kComponents; ++k) p += weight_[k] * component_density(k, c);
     return p;
   }
 
@@ -104,7 +105,7 @@ class ColourMixture {
     int best = 0;
     double best_p = 0;
     for (int k = 0; k < kComponents; ++k) {
-      const double p = weight_[k] > 0 ? component_density(k, c) / weight_[k] : 0.0;
+      const double p = component_density(k, c);
       if (p > best_p) {
         best_p = p;
         best = k;
@@ -241,7 +242,8 @@ cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefine
       for (int k = 0; k < 8; ++k) {
         const cv::Point q = p + kNeighbours[k];
         const bool inside = q.x >= 0 && q.y >= 0 && q.x < roi.width && q.y < roi.height;
-        const double dist = kNeighbours[k].x != 0 && kNeighbours[k].y != 0 ? std::sqrt(2.0) : 1.0;
+        const double dist =
+            kNeighbours[k].x != 0 && kNeighbours[k].y != 0 ? std::sqrt(2.0f) : 1.0;  // as GrabCut
         smooth[static_cast<std::size_t>(i)][k] =
             inside ? kGamma / dist * std::exp(-beta * squared_difference(c, img.at<cv::Vec3b>(q)))
                    : 0.0;
@@ -251,10 +253,9 @@ cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefine
 
   LabelSamples fg, bg;
   gather(fg, bg);
-  if (!bg.start() || !fg.start())
-    return hard;  // GrabCut's order: the background's k-means first  // too few samples of one
-                  // label for its model
-  cv::detail::GCGraph<double> graph;
+  // GrabCut's order: the background's k-means first. A label with fewer samples than components
+  // has no model here (cv::grabCut would cluster it into fewer): the matte is returned as it is.
+  if (!bg.start() || !fg.start()) return hard;
   for (int iteration = 0; iteration < o.band_iterations; ++iteration) {
     if (iteration > 0) {
       gather(fg, bg);
@@ -275,6 +276,7 @@ cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefine
                                              -std::log(std::max(fg.model.density(c), 1e-300))};
       }
     });
+    cv::detail::GCGraph<double> graph;  // a new graph each iteration (create() keeps old vertices)
     graph.create(static_cast<unsigned>(nodes.size()), static_cast<unsigned>(8 * nodes.size()));
     for (std::size_t i = 0; i < nodes.size(); ++i) {
       const int v = graph.addVtx();

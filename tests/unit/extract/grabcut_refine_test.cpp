@@ -149,50 +149,67 @@ TEST(GrabCutBand, TheFullSizeBandTakesBackWhatTheSmallCopyLost) {
 
 // The band is GrabCut's energy with the labels beyond the band fixed, and its colour models are
 // fitted as cv::grabCut fits them on the band's bounding box: cv::grabCut run on that box, with
-// definite labels outside the band, must find the same matte.
+// definite labels outside the band, must find the same matte, after one iteration and after two.
+// The picture: an ellipse and a pole in two striped colours on 20-px blocks of six colours (one
+// of them like a stripe), with noise, so that the second iteration moves the matte.
 TEST(GrabCutBand, SolvesWhatGrabCutOnTheBandsBoxSolves) {
   cv::Mat bgr(300, 400, CV_8UC3);
   cv::RNG rng(11);
-  rng.fill(bgr, cv::RNG::NORMAL, cv::Scalar(90, 120, 100), cv::Scalar(25, 25, 25));
+  const cv::Scalar palette[6] = {{90, 120, 100}, {40, 160, 60}, {200, 200, 210},
+                                 {120, 80, 60},  {60, 60, 200}, {30, 30, 30}};
+  for (int y = 0; y < bgr.rows; y += 20)
+    for (int x = 0; x < bgr.cols; x += 20)
+      cv::rectangle(bgr, {x, y}, {x + 19, y + 19}, palette[rng.uniform(0, 6)], cv::FILLED);
   cv::Mat truth(bgr.size(), CV_8U, cv::Scalar(0));
   cv::ellipse(truth, {200, 150}, {110, 80}, 20, 0, 360, cv::Scalar(255), cv::FILLED);
   cv::rectangle(truth, {290, 60}, {296, 150}, cv::Scalar(255), cv::FILLED);  // a pole, 7 px
-  cv::Mat fg(bgr.size(), CV_8UC3);
-  rng.fill(fg, cv::RNG::NORMAL, cv::Scalar(60, 60, 190), cv::Scalar(25, 25, 25));
-  fg.copyTo(bgr, truth);
+  cv::Mat stripes(bgr.size(), CV_8UC3);
+  for (int y = 0; y < bgr.rows; ++y)
+    stripes.row(y).setTo((y / 12) % 2 ? cv::Scalar(50, 50, 190) : cv::Scalar(0, 200, 230));
+  stripes.copyTo(bgr, truth);
+  cv::Mat noise(bgr.size(), CV_8UC3);
+  rng.fill(noise, cv::RNG::NORMAL, cv::Scalar(128, 128, 128), cv::Scalar(20, 20, 20));
+  cv::addWeighted(bgr, 1.0, noise, 1.0, -128, bgr);
   cv::Mat small, coarse;
   cv::resize(truth, small, {100, 75}, 0, 0, cv::INTER_AREA);
   cv::resize(small >= 128, coarse, truth.size(), 0, 0, cv::INTER_NEAREST);
   GrabCutRefineOptions o;
   o.band = 0.03;  // 12 px either side
-  o.band_iterations = 2;
   o.hole_fraction = 0;
   o.piece_fraction = 0;
-  cv::theRNG().state = 5;  // both k-means from the same state
-  const cv::Mat ours = band_refine(bgr, coarse, o);
-
-  // The same band, free for cv::grabCut on its bounding box, every other pixel definite.
   cv::Mat d_in, d_out;
   cv::distanceTransform(coarse, d_in, cv::DIST_L2, 3);
   cv::distanceTransform(~coarse, d_out, cv::DIST_L2, 3);
   const cv::Mat band = (coarse & (d_in <= 12)) | (~coarse & (d_out <= 12));
   const cv::Rect roi = cv::boundingRect(band);
-  cv::Mat mask(roi.size(), CV_8U, cv::Scalar(cv::GC_BGD)), bgd, fgd;
-  mask.setTo(cv::GC_FGD, coarse(roi));
-  mask.setTo(cv::GC_PR_BGD, band(roi) & ~coarse(roi));
-  mask.setTo(cv::GC_PR_FGD, band(roi) & coarse(roi));
-  cv::theRNG().state = 5;
-  cv::grabCut(bgr(roi), mask, cv::Rect(), bgd, fgd, 2, cv::GC_INIT_WITH_MASK);
-  cv::Mat theirs = coarse.clone();
-  theirs(roi).setTo(0);
-  theirs(roi).setTo(255, (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD));
-
-  // Measured: coarse 0.973, refined 0.985 (the noise leaves GrabCut's boundary ragged).
-  EXPECT_LT(iou(coarse, truth), 0.975);  // the small copy lost the pole's width and the rim
-  EXPECT_GT(iou(ours, truth), iou(coarse, truth) + 0.01);
-  // The same matte: at most 1 in 1,000 of the band's pixels labelled otherwise (a minimum cut
-  // need not be unique).
-  EXPECT_LE(cv::countNonZero(ours != theirs) / static_cast<double>(cv::countNonZero(band)), 0.001);
+  // The same band, free for cv::grabCut on its bounding box, every other pixel definite.
+  auto grabcut_on_box = [&](int iterations) {
+    cv::Mat mask(roi.size(), CV_8U, cv::Scalar(cv::GC_BGD)), bgd, fgd;
+    mask.setTo(cv::GC_FGD, coarse(roi));
+    mask.setTo(cv::GC_PR_BGD, band(roi) & ~coarse(roi));
+    mask.setTo(cv::GC_PR_FGD, band(roi) & coarse(roi));
+    cv::theRNG().state = 5;
+    cv::grabCut(bgr(roi), mask, cv::Rect(), bgd, fgd, iterations, cv::GC_INIT_WITH_MASK);
+    cv::Mat out = coarse.clone();
+    out(roi).setTo(0);
+    out(roi).setTo(255, (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD));
+    return character_pieces(out, o.piece_fraction, o.piece_gap);  // as band_refine keeps them
+  };
+  auto ours = [&](int iterations) {
+    o.band_iterations = iterations;
+    cv::theRNG().state = 5;  // the k-means from the same state as cv::grabCut's
+    return band_refine(bgr, coarse, o);
+  };
+  const cv::Mat theirs1 = grabcut_on_box(1), theirs2 = grabcut_on_box(2);
+  const cv::Mat ours1 = ours(1), ours2 = ours(2);
+  // The second iteration matters here (measured: 252 pixels move).
+  ASSERT_GT(cv::countNonZero(theirs1 != theirs2), 100);
+  ASSERT_GT(cv::countNonZero(ours1 != coarse), 100);  // and the first moved the coarse matte
+  // The same mattes, pixel for pixel (two minimum cuts could part at an exact tie, which noisy
+  // colours and double weights make unlikely; a graph carried over from the first iteration to
+  // the second, a defect once, parts from cv::grabCut's in 1 pixel here).
+  EXPECT_EQ(cv::countNonZero(ours1 != theirs1), 0);
+  EXPECT_EQ(cv::countNonZero(ours2 != theirs2), 0);
 }
 
 TEST(GrabCutRefine, PieceAndHoleOptionsAreValidated) {
