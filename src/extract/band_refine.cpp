@@ -165,21 +165,21 @@ double squared_difference(const cv::Vec3b& a, const cv::Vec3b& b) {
   return d0 * d0 + d1 * d1 + d2 * d2;
 }
 
-// β of eq. 11 over the picture: the inverse of twice the mean squared colour difference of the
-// neighbouring pairs, over the pairs from each of `points` to its four neighbours behind it.
-double contrast_beta(const cv::Mat& bgr, const std::vector<cv::Point>& points,
-                     const cv::Rect& within) {
+// β of eq. 11 over `bgr`: the inverse of twice the mean squared colour difference of its
+// neighbouring pairs (each pixel with its four neighbours behind it, as GrabCut's calcBeta).
+double contrast_beta(const cv::Mat& bgr) {
   double sum = 0;
   std::size_t pairs = 0;
-  for (const cv::Point& p : points) {
-    const cv::Vec3b c = bgr.at<cv::Vec3b>(p);
-    for (int k = 0; k < 4; ++k) {
-      const cv::Point q = p + kNeighbours[k];
-      if (!within.contains(q)) continue;
-      sum += squared_difference(c, bgr.at<cv::Vec3b>(q));
-      ++pairs;
+  for (int y = 0; y < bgr.rows; ++y)
+    for (int x = 0; x < bgr.cols; ++x) {
+      const cv::Vec3b c = bgr.at<cv::Vec3b>(y, x);
+      for (int k = 0; k < 4; ++k) {
+        const cv::Point q = cv::Point(x, y) + kNeighbours[k];
+        if (q.x < 0 || q.y < 0 || q.x >= bgr.cols) continue;
+        sum += squared_difference(c, bgr.at<cv::Vec3b>(q));
+        ++pairs;
+      }
     }
-  }
   return sum <= std::numeric_limits<double>::epsilon()
              ? 0.0
              : 1.0 / (2.0 * sum / static_cast<double>(pairs));
@@ -218,21 +218,18 @@ cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefine
   if (nodes.empty()) return hard;
 
   // The colour-model samples: every pixel of the box, in raster order, as cv::grabCut takes them.
-  std::vector<cv::Point> grid;
-  grid.reserve(static_cast<std::size_t>(roi.area()));
-  for (int y = roi.y; y < roi.y + roi.height; ++y)
-    for (int x = roi.x; x < roi.x + roi.width; ++x) grid.emplace_back(x, y);
   auto gather = [&](LabelSamples& fg, LabelSamples& bg) {
     fg.colour.clear();
     bg.colour.clear();
-    for (const cv::Point& p : grid) {
-      const cv::Vec3b c = bgr.at<cv::Vec3b>(p);
-      (labels.at<std::uint8_t>(p) ? fg : bg).colour.emplace_back(c[0], c[1], c[2]);
-    }
+    for (int y = 0; y < roi.height; ++y)
+      for (int x = 0; x < roi.width; ++x) {
+        const cv::Vec3b c = img.at<cv::Vec3b>(y, x);
+        (label.at<std::uint8_t>(y, x) ? fg : bg).colour.emplace_back(c[0], c[1], c[2]);
+      }
   };
 
-  // The smoothness weights of each node's eight neighbours (eq. 11), 0 beyond the picture.
-  const double beta = contrast_beta(bgr, grid, roi);
+  // The smoothness weights of each node's eight neighbours (eq. 11), 0 beyond the box.
+  const double beta = contrast_beta(img);
   std::vector<std::array<double, 8>> smooth(nodes.size());
   const int n_nodes = static_cast<int>(nodes.size());
   cv::parallel_for_(cv::Range(0, n_nodes), [&](const cv::Range& r) {
