@@ -1,7 +1,9 @@
 // Extraction speed (METRICS.md "Extraction", "extract ms"): the whole automatic extraction stage
 // beside its peer, cv::grabCut given a box (5 iterations, GC_INIT_WITH_RECT), on the same real
 // pictures from ../shared/data/masks in the same run. Report the ratio of medians. BM_BandRefine
-// and BM_GrabCutOnBandBox time step 4's full-size band against cv::grabCut on the band's box.
+// and BM_GrabCutOnBandBox time step 4's full-size band against cv::grabCut on the band's box;
+// BM_GrabCutSolve and BM_CvGrabCut time grabcut_solve against cv::grabCut on the same box
+// (3 iterations from the 3 % box at the box choice's 200 px, and at working_size's 320 px).
 //
 //   bench/extract_benchmark --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 
@@ -16,6 +18,7 @@
 #include "charanim/core/random.hpp"
 #include "charanim/extract/extract.hpp"
 #include "charanim/extract/grabcut_refine.hpp"
+#include "charanim/extract/grabcut_solve.hpp"
 #include "charanim/io/image_io.hpp"
 
 namespace {
@@ -151,6 +154,61 @@ void BM_GrabCutOnBandBox(benchmark::State& state) {
   state.SetLabel(c.pic->name);
 }
 
+// Picture range(0) at range(1) px long side (INTER_AREA) and the box 3 % in from its frame.
+struct BoxCase {
+  const Picture* pic = nullptr;
+  cv::Mat bgr;
+  cv::Rect box;
+};
+
+BoxCase box_case(const benchmark::State& state) {
+  BoxCase c;
+  const auto& pics = pictures();
+  if (pics.empty()) return c;
+  c.pic = &pics[static_cast<size_t>(state.range(0)) % pics.size()];
+  const cv::Mat& full = c.pic->image.bgr;
+  const double s = static_cast<double>(state.range(1)) / std::max(full.cols, full.rows);
+  cv::resize(full, c.bgr, cv::Size(), s, s, cv::INTER_AREA);
+  const int mx = static_cast<int>(std::lround(0.03 * c.bgr.cols));
+  const int my = static_cast<int>(std::lround(0.03 * c.bgr.rows));
+  c.box = cv::Rect(mx, my, c.bgr.cols - 2 * mx, c.bgr.rows - 2 * my);
+  return c;
+}
+
+constexpr int kBoxIterations = 3;  // the box choice's (grabcut.rect_iterations)
+
+// Times `solve(bgr, box)` on picture range(0) at range(1) px, k-means from the same seed each time.
+template <class Solve>
+void time_box_case(benchmark::State& state, Solve solve) {
+  const BoxCase c = box_case(state);
+  if (!c.pic) {
+    state.SkipWithError("../shared/data/masks not found");
+    return;
+  }
+  for (auto _ : state) {
+    charanim::SeededRng rng(1);
+    benchmark::DoNotOptimize(solve(c.bgr, c.box).data);
+  }
+  state.SetLabel(c.pic->name);
+}
+
+void BM_GrabCutSolve(benchmark::State& state) {
+  time_box_case(state, [](const cv::Mat& bgr, const cv::Rect& box) {
+    cv::Mat mask(bgr.size(), CV_8U, cv::Scalar(cv::GC_BGD));
+    mask(box).setTo(cv::GC_PR_FGD);
+    charanim::grabcut_solve(bgr, mask, kBoxIterations);
+    return mask;
+  });
+}
+
+void BM_CvGrabCut(benchmark::State& state) {
+  time_box_case(state, [](const cv::Mat& bgr, const cv::Rect& box) {
+    cv::Mat mask, bgd, fgd;
+    cv::grabCut(bgr, mask, box, bgd, fgd, kBoxIterations, cv::GC_INIT_WITH_RECT);
+    return mask;
+  });
+}
+
 // The same extraction on the picture scaled to one megapixel (the ≤ 1.5 s target).
 void BM_ExtractOneMegapixel(benchmark::State& state) {
   const auto& pics = pictures();
@@ -173,6 +231,14 @@ BENCHMARK(BM_Extract)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealT
 BENCHMARK(BM_GrabCutBox5)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_BandRefine)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GrabCutOnBandBox)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_GrabCutSolve)
+    ->ArgsProduct({benchmark::CreateDenseRange(0, 5, 1), {200, 320}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_CvGrabCut)
+    ->ArgsProduct({benchmark::CreateDenseRange(0, 5, 1), {200, 320}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_ExtractOneMegapixel)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 
 packages=(
   build-essential cmake ninja-build pkg-config
-  libopencv-dev libopencv-contrib-dev opencv-data
+  libopencv-dev libopencv-contrib-dev opencv-data libmaxflow-dev
   libeigen3-dev libceres-dev
   libcli11-dev nlohmann-json3-dev
   libgif-dev libimagequant-dev libwebp-dev libpng-dev libjpeg-dev zlib1g-dev

@@ -9,6 +9,7 @@
 #include "charanim/core/error.hpp"
 #include "charanim/core/image.hpp"
 #include "charanim/core/options.hpp"
+#include "charanim/extract/grabcut_solve.hpp"
 
 namespace charanim {
 
@@ -32,14 +33,15 @@ cv::Mat eroded(const cv::Mat& mask, int r) {
   return out;
 }
 
+// cv::grabCut(bgr, mask, box, …, iterations, mode) for GC_INIT_WITH_RECT and GC_INIT_WITH_MASK,
+// solved by grabcut_solve (the same labels, only the free pixels as nodes, the max-flow reused
+// between iterations).
 void run_grabcut(const cv::Mat& bgr, cv::Mat& mask, const cv::Rect& box, int iterations, int mode) {
-  cv::Mat bgd_model, fgd_model;
-  try {
-    cv::grabCut(bgr, mask, box, bgd_model, fgd_model, iterations, mode);
-  } catch (const cv::Exception& e) {
-    throw Error(ErrorCode::nothing_to_animate,
-                std::string("no character found: GrabCut failed (") + e.err + ")");
+  if (mode == cv::GC_INIT_WITH_RECT) {  // as cv::grabCut's initMaskWithRect
+    mask.setTo(cv::GC_BGD);
+    mask(box & cv::Rect(0, 0, bgr.cols, bgr.rows)).setTo(cv::GC_PR_FGD);
   }
+  grabcut_solve(bgr, mask, iterations);
 }
 
 }  // namespace

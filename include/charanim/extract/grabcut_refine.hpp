@@ -17,7 +17,9 @@
 // in extract.cpp has already run — it is upsampled to start the constrained pass as GC_PR_FGD
 // and the first pass is skipped. Both passes run on a reduced copy (`working_size`); the
 // full-size boundary is then solved again by GrabCut at full size in a band around it
-// (band_refine, `band`) and softened by soft_alpha()'s guided filter.
+// (band_refine, `band`) and softened by soft_alpha()'s guided filter. Every GrabCut here is
+// grabcut_solve (grabcut_solve.hpp): cv::grabCut's models and energy, only the free pixels as
+// graph nodes, the max-flow reused from one iteration to the next.
 
 #include <optional>
 #include <string>
@@ -87,11 +89,11 @@ cv::Mat grabcut_refine(const GrabCutInput& input, const GrabCutRefineOptions& op
 // character's interior foreground, the rest background. Only the band's pixels are graph nodes
 // (src/extract/band_refine.cpp; cv::grabCut would make every pixel of the band's bounding box
 // one); the colour models and β are fitted on the band's bounding box as cv::grabCut given that
-// box fits them, so the matte is the one cv::grabCut on the box gives. The small copy cannot hold
-// what is a pixel or two wide there (a thin leg, a hand, the gap under an arm); the band takes back
-// what lies near the coarse boundary. Then character_pieces and without_small_holes as in
-// grabcut_refine. Returns `hard` when the band is 0 or one label has too few pixels for its colour
-// model.
+// box fits them, so the matte is the one cv::grabCut on the box gives (grabcut_solve.hpp: up to
+// a choice among equal minimum cuts). The small copy cannot hold what is a pixel or two wide there
+// (a thin leg, a hand, the gap under an arm); the band takes back what lies near the coarse
+// boundary. Then character_pieces and without_small_holes as in grabcut_refine. Returns `hard`
+// when the band is 0 or one label has no pixel in the band's box.
 cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefineOptions& options);
 
 // The character's pieces of a hard mask: its largest 8-connected piece, joined by every piece of

@@ -1,9 +1,14 @@
 #include "charanim/extract/grabcut_refine.hpp"
 
+#include <filesystem>
+#include <string>
+
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
+#include "charanim/extract/grabcut_solve.hpp"
+#include "charanim/io/image_io.hpp"
 
 namespace charanim {
 namespace {
@@ -150,9 +155,11 @@ TEST(GrabCutBand, TheFullSizeBandTakesBackWhatTheSmallCopyLost) {
 // The band is GrabCut's energy with the labels beyond the band fixed, and its colour models are
 // fitted as cv::grabCut fits them on the band's bounding box: cv::grabCut run on that box, with
 // definite labels outside the band, must find the same matte, after one iteration and after two.
-// The picture: an ellipse and a pole in two striped colours on 20-px blocks of six colours (one
-// of them like a stripe), with noise, so that the second iteration moves the matte.
-TEST(GrabCutBand, SolvesWhatGrabCutOnTheBandsBoxSolves) {
+// The picture (striped_character_on_blocks) has noise, so that the second iteration moves the
+// matte.
+// An ellipse and a pole in two striped colours on 20-px blocks of six colours (one of them like a
+// stripe), with noise; `truth` gets the character.
+cv::Mat striped_character_on_blocks(cv::Mat& truth) {
   cv::Mat bgr(300, 400, CV_8UC3);
   cv::RNG rng(11);
   const cv::Scalar palette[6] = {{90, 120, 100}, {40, 160, 60}, {200, 200, 210},
@@ -160,7 +167,7 @@ TEST(GrabCutBand, SolvesWhatGrabCutOnTheBandsBoxSolves) {
   for (int y = 0; y < bgr.rows; y += 20)
     for (int x = 0; x < bgr.cols; x += 20)
       cv::rectangle(bgr, {x, y}, {x + 19, y + 19}, palette[rng.uniform(0, 6)], cv::FILLED);
-  cv::Mat truth(bgr.size(), CV_8U, cv::Scalar(0));
+  truth = cv::Mat(bgr.size(), CV_8U, cv::Scalar(0));
   cv::ellipse(truth, {200, 150}, {110, 80}, 20, 0, 360, cv::Scalar(255), cv::FILLED);
   cv::rectangle(truth, {290, 60}, {296, 150}, cv::Scalar(255), cv::FILLED);  // a pole, 7 px
   cv::Mat stripes(bgr.size(), CV_8UC3);
@@ -170,6 +177,12 @@ TEST(GrabCutBand, SolvesWhatGrabCutOnTheBandsBoxSolves) {
   cv::Mat noise(bgr.size(), CV_8UC3);
   rng.fill(noise, cv::RNG::NORMAL, cv::Scalar(128, 128, 128), cv::Scalar(20, 20, 20));
   cv::addWeighted(bgr, 1.0, noise, 1.0, -128, bgr);
+  return bgr;
+}
+
+TEST(GrabCutBand, SolvesWhatGrabCutOnTheBandsBoxSolves) {
+  cv::Mat truth;
+  const cv::Mat bgr = striped_character_on_blocks(truth);
   cv::Mat small, coarse;
   cv::resize(truth, small, {100, 75}, 0, 0, cv::INTER_AREA);
   cv::resize(small >= 128, coarse, truth.size(), 0, 0, cv::INTER_NEAREST);
@@ -210,6 +223,79 @@ TEST(GrabCutBand, SolvesWhatGrabCutOnTheBandsBoxSolves) {
   // the second, a defect once, parts from cv::grabCut's in 1 pixel here).
   EXPECT_EQ(cv::countNonZero(ours1 != theirs1), 0);
   EXPECT_EQ(cv::countNonZero(ours2 != theirs2), 0);
+}
+
+// cv::grabCut from a box (GC_INIT_WITH_RECT) on `bgr`, `iterations`, k-means from RNG state 5.
+cv::Mat cv_grabcut_from_box(const cv::Mat& bgr, const cv::Rect& box, int iterations) {
+  cv::Mat mask, bgd, fgd;
+  cv::theRNG().state = 5;
+  cv::grabCut(bgr, mask, box, bgd, fgd, iterations, cv::GC_INIT_WITH_RECT);
+  return mask;
+}
+
+// grabcut_solve from the same box and RNG state.
+cv::Mat solved_from_box(const cv::Mat& bgr, const cv::Rect& box, int iterations) {
+  cv::Mat mask(bgr.size(), CV_8U, cv::Scalar(cv::GC_BGD));
+  mask(box).setTo(cv::GC_PR_FGD);
+  cv::theRNG().state = 5;
+  grabcut_solve(bgr, mask, iterations);
+  return mask;
+}
+
+// Only the free pixels are nodes and the max-flow goes on from the last iteration's flow and
+// trees, but the labels are cv::grabCut's, after one iteration (a fresh solve) and after three
+// (two solves on the reused flow), on a scene where the later iterations move the labels.
+TEST(GrabCutSolve, LabelsAreCvGrabCutsAfterOneAndAfterThreeIterations) {
+  cv::Mat truth;
+  const cv::Mat bgr = striped_character_on_blocks(truth);
+  const cv::Rect box(70, 40, 260, 220);
+  const cv::Mat theirs1 = cv_grabcut_from_box(bgr, box, 1),
+                theirs3 = cv_grabcut_from_box(bgr, box, 3);
+  ASSERT_GT(cv::countNonZero(theirs1 != theirs3), 100);  // the reused flow has work to do
+  EXPECT_EQ(cv::countNonZero(solved_from_box(bgr, box, 1) != theirs1), 0);
+  EXPECT_EQ(cv::countNonZero(solved_from_box(bgr, box, 3) != theirs3), 0);
+}
+
+// The same on real pictures at the box choice's size (200 px, the 3 % box, 3 iterations):
+// a painted sprite and a cartoon pasted on photos (JPEG, ../shared/data/composites).
+TEST(GrabCutSolve, LabelsAreCvGrabCutsOnRealPictures) {
+  const std::filesystem::path folder = std::filesystem::path(CHARANIM_SHARED_DATA) / "composites";
+  for (const char* name :
+       {"composite_wesnoth_monsters_yeti.jpg", "composite_tuxpaint_zebra2.jpg"}) {
+    SCOPED_TRACE(name);
+    const cv::Mat full = read_image(folder / name).bgr;
+    const double s = 200.0 / std::max(full.cols, full.rows);
+    cv::Mat bgr;
+    cv::resize(full, bgr, cv::Size(), s, s, cv::INTER_AREA);
+    const int mx = static_cast<int>(std::lround(0.03 * bgr.cols));
+    const int my = static_cast<int>(std::lround(0.03 * bgr.rows));
+    const cv::Rect box(mx, my, bgr.cols - 2 * mx, bgr.rows - 2 * my);
+    const cv::Mat theirs = cv_grabcut_from_box(bgr, box, 3);
+    ASSERT_GT(cv::countNonZero(theirs == cv::GC_PR_FGD), 0.05 * box.area());
+    EXPECT_EQ(cv::countNonZero(solved_from_box(bgr, box, 3) != theirs), 0);
+  }
+}
+
+TEST(GrabCutSolve, ALabelWithNoPixelIsNothingToAnimate) {
+  cv::Mat truth;
+  const cv::Mat bgr = striped_character_on_blocks(truth);
+  cv::Mat mask(bgr.size(), CV_8U, cv::Scalar(cv::GC_PR_FGD));  // no background anywhere
+  try {
+    grabcut_solve(bgr, mask, 2);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.code(), ErrorCode::nothing_to_animate);
+  }
+}
+
+TEST(GrabCutSolve, WithNoFreePixelTheMaskStays) {
+  cv::Mat truth;
+  const cv::Mat bgr = striped_character_on_blocks(truth);
+  cv::Mat mask(bgr.size(), CV_8U, cv::Scalar(cv::GC_BGD));
+  mask.setTo(cv::GC_FGD, truth);
+  const cv::Mat before = mask.clone();
+  grabcut_solve(bgr, mask, 2);
+  EXPECT_EQ(cv::countNonZero(mask != before), 0);
 }
 
 TEST(GrabCutRefine, PieceAndHoleOptionsAreValidated) {

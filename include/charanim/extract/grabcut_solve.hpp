@@ -1,0 +1,31 @@
+#pragma once
+// GrabCut's iterations (Rother, Kolmogorov & Blake 2004, the paper's [17]) on a mask of GrabCut
+// labels, solved as cv::grabCut(bgr, mask, {}, bgd, fgd, iterations, GC_INIT_WITH_MASK) solves
+// them — the same colour models, the same energy, the same labels — at less cost:
+//  - only the free pixels (GC_PR_BGD, GC_PR_FGD) are graph nodes; a definite pixel next to a
+//    free one adds that pair's smoothness weight to the free pixel's terminal weight towards the
+//    definite label (cv::grabCut holds every pixel as a node, the definite ones tied to their
+//    terminal by 9γ, more than a node's n-links can ever outweigh, so they never change side and
+//    the minimum cut is the same);
+//  - the max-flow is Boykov & Kolmogorov's own library (maxflow 3, Debian's libmaxflow), and
+//    from the second iteration on it starts from the previous iteration's flow and search trees
+//    (Kohli & Torr's dynamic graph cuts): between iterations only the terminal weights change,
+//    by the new colour models, and the residual graph is reparametrised by those changes
+//    instead of being built and solved anew.
+// The per-pixel work (component assignment, data terms, smoothness weights) runs on all cores;
+// each pixel writes its own element, so the result does not depend on the number of threads.
+
+#include <opencv2/core.hpp>
+
+namespace charanim {
+
+// Runs `iterations` GrabCut iterations on `mask` (CV_8U, cv::GC_* labels, the size of `bgr`,
+// CV_8UC3): colour models from k-means on each label's pixels (KMEANS_PP, 10 iterations, the
+// background's first, with cv::theRNG() as cv::grabCut uses it), then per iteration one hard
+// assignment of each pixel to its likeliest component, a refit, and the minimum cut of eq. 11's
+// energy (γ = 50, β from `bgr`'s neighbouring pairs). The free pixels get the labels of the cut.
+// Throws Error(nothing_to_animate) when a label has no pixel to learn from (where cv::grabCut
+// throws too).
+void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations);
+
+}  // namespace charanim
