@@ -3,7 +3,9 @@
 // pictures from ../shared/data/masks in the same run. Report the ratio of medians. BM_BandRefine
 // and BM_GrabCutOnBandBox time step 4's full-size band against cv::grabCut on the band's box;
 // BM_GrabCutSolve and BM_CvGrabCut time grabcut_solve against cv::grabCut on the same box
-// (3 iterations from the 3 % box at the box choice's 200 px, and at working_size's 320 px).
+// (3 iterations from the 3 % box at the box choice's 200 px, and at working_size's 320 px);
+// BM_WithinDistance and BM_DiscDilation the "near the kept pieces" test of character_pieces at
+// 12 megapixels (piece_gap 0.04: 160 px) by the distance transform and by cv::dilate with a disc.
 //
 //   bench/extract_benchmark --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 
@@ -15,6 +17,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "charanim/core/image.hpp"
 #include "charanim/core/random.hpp"
 #include "charanim/extract/extract.hpp"
 #include "charanim/extract/grabcut_refine.hpp"
@@ -209,6 +212,44 @@ void BM_CvGrabCut(benchmark::State& state) {
   });
 }
 
+// A 3000 × 4000 mask: the truth of the first bench picture scaled up, and the disc radius of
+// character_pieces there.
+const cv::Mat& big_mask() {
+  static const cv::Mat m = [] {
+    const auto& pics = pictures();
+    if (pics.empty()) return cv::Mat();
+    const fs::path folder = fs::path(CHARANIM_SHARED_DATA) / "masks";
+    const cv::Mat truth =
+        cv::imread((folder / (pics.front().name + ".mask.png")).string(), cv::IMREAD_GRAYSCALE);
+    return charanim::resize_mask(truth >= 128, cv::Size(3000, 4000));
+  }();
+  return m;
+}
+constexpr int kBigGap = 160;  // 0.04 × 4000
+
+void BM_WithinDistance(benchmark::State& state) {
+  if (big_mask().empty()) {
+    state.SkipWithError("../shared/data/masks not found");
+    return;
+  }
+  for (auto _ : state)
+    benchmark::DoNotOptimize(charanim::within_distance(big_mask(), kBigGap).data);
+}
+
+void BM_DiscDilation(benchmark::State& state) {
+  if (big_mask().empty()) {
+    state.SkipWithError("../shared/data/masks not found");
+    return;
+  }
+  const cv::Mat disc =
+      cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * kBigGap + 1, 2 * kBigGap + 1});
+  for (auto _ : state) {
+    cv::Mat near;
+    cv::dilate(big_mask(), near, disc);
+    benchmark::DoNotOptimize(near.data);
+  }
+}
+
 // The same extraction on the picture scaled to one megapixel (the ≤ 1.5 s target).
 void BM_ExtractOneMegapixel(benchmark::State& state) {
   const auto& pics = pictures();
@@ -239,6 +280,8 @@ BENCHMARK(BM_CvGrabCut)
     ->ArgsProduct({benchmark::CreateDenseRange(0, 5, 1), {200, 320}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+BENCHMARK(BM_WithinDistance)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DiscDilation)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ExtractOneMegapixel)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

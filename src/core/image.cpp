@@ -75,6 +75,14 @@ cv::Mat resize_mask(const cv::Mat& mask, cv::Size size) {
   return f >= 0.5f;
 }
 
+cv::Mat within_distance(const cv::Mat& mask, double r) {
+  CHARANIM_ASSERT(mask.type() == CV_8UC1);
+  if (cv::countNonZero(mask) == 0) return cv::Mat(mask.size(), CV_8U, cv::Scalar(0));
+  cv::Mat distance;  // to the nearest pixel of the mask
+  cv::distanceTransform(mask == 0, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
+  return distance <= r;
+}
+
 bool is_constant(const cv::Mat& alpha, int value) {
   CHARANIM_ASSERT(alpha.type() == CV_8UC1);
   double lo = 0, hi = 0;

@@ -63,15 +63,14 @@ cv::Mat character_pieces(const cv::Mat& hard, double piece_fraction, double piec
   if (best == 0) throw Error(ErrorCode::nothing_to_animate, "no character found: GrabCut kept nothing");
   cv::Mat kept = cc == best;
   if (piece_fraction <= 0 || piece_fraction >= 1) return kept;
-  const int gap = std::max(1, static_cast<int>(std::lround(piece_gap * std::max(hard.cols, hard.rows))));
-  const cv::Mat disc = cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * gap + 1, 2 * gap + 1});
+  const int gap =
+      std::max(1, static_cast<int>(std::lround(piece_gap * std::max(hard.cols, hard.rows))));
   std::vector<bool> taken(static_cast<std::size_t>(m), false);
   taken[static_cast<std::size_t>(best)] = true;
   // Grow until no piece joins: a piece may reach the character through another one.
   for (bool grew = true; grew;) {
     grew = false;
-    cv::Mat near;
-    cv::dilate(kept, near, disc);
+    const cv::Mat near = within_distance(kept, gap);
     for (int i = 1; i < m; ++i) {
       if (taken[static_cast<std::size_t>(i)] ||
           stats.at<int>(i, cv::CC_STAT_AREA) < piece_fraction * best_area)

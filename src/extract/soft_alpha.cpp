@@ -7,6 +7,7 @@
 #include <opencv2/ximgproc/edge_filter.hpp>
 
 #include "charanim/core/error.hpp"
+#include "charanim/core/image.hpp"
 #include "charanim/core/options.hpp"
 
 namespace charanim {
@@ -25,12 +26,8 @@ cv::Mat soft_alpha(const cv::Mat& hard, const cv::Mat& guide, double upsampling,
                                      : std::max(2, static_cast<int>(std::lround(1.5 * upsampling)));
   const int band = o.band_px > 0 ? o.band_px : 2 * radius;
   // Only the band around the boundary is filtered: crop to its bounding box (plus the radius).
-  cv::Mat edge_band;
-  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * band + 1, 2 * band + 1));
-  cv::Mat grown, shrunk;
-  cv::dilate(hard, grown, kernel);
-  cv::erode(hard, shrunk, kernel);
-  edge_band = grown != shrunk;
+  // Within `band` of both labels.
+  const cv::Mat edge_band = within_distance(hard, band) & within_distance(hard == 0, band);
   cv::Mat out = hard.clone();
   std::vector<cv::Point> pts;
   cv::findNonZero(edge_band, pts);

@@ -42,6 +42,12 @@ cv::Mat to_lab(const cv::Mat& bgr);
 // small mask's pixels. Returns 0 / 255; a copy when the size is the mask's own.
 cv::Mat resize_mask(const cv::Mat& mask, cv::Size size);
 
+// The pixels within Euclidean distance `r` of a non-zero pixel of `mask` (CV_8UC1), the mask's
+// own included: its dilation by a disc of radius r, in time linear in the pixels whatever r
+// (exact distances, cv::distanceTransform with DIST_MASK_PRECISE; a dilation by an r-disc
+// structuring element costs r rows per pixel, seconds at 12 megapixels). Returns 0 / 255.
+cv::Mat within_distance(const cv::Mat& mask, double r);
+
 // True when every pixel of `alpha` equals `value`.
 bool is_constant(const cv::Mat& alpha, int value);
 

@@ -1,5 +1,9 @@
 #include "charanim/core/image.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
@@ -40,6 +44,34 @@ TEST(Image, ResizeMaskKeepsASmoothBinaryBoundary) {
   EXPECT_LT(cv::countNonZero(up != big), cv::countNonZero(nearest != big));
   EXPECT_LT(cv::countNonZero(up != big), 0.03 * cv::countNonZero(big));
   EXPECT_EQ(cv::countNonZero(resize_mask(small, small.size()) != small), 0);
+}
+
+// Around one pixel: exactly the lattice points at Euclidean distance ≤ r; around a shape, every
+// pixel within r of it and no other (checked against the distance to each shape pixel).
+TEST(Image, WithinDistanceIsTheEuclideanDisc) {
+  cv::Mat dot(101, 101, CV_8U, cv::Scalar(0));
+  dot.at<uchar>(50, 50) = 255;
+  for (double r : {1.0, 2.5, 7.0, 30.0}) {
+    const cv::Mat near = within_distance(dot, r);
+    for (int y = 0; y < near.rows; ++y)
+      for (int x = 0; x < near.cols; ++x) {
+        const double d = std::hypot(x - 50, y - 50);
+        ASSERT_EQ(near.at<uchar>(y, x), d <= r ? 255 : 0) << "r " << r << " at " << x << "," << y;
+      }
+  }
+  cv::Mat shape(60, 80, CV_8U, cv::Scalar(0));
+  cv::rectangle(shape, {10, 12}, {30, 20}, cv::Scalar(255), cv::FILLED);
+  cv::circle(shape, {60, 40}, 6, cv::Scalar(255), cv::FILLED);
+  std::vector<cv::Point> on;
+  cv::findNonZero(shape, on);
+  const cv::Mat near = within_distance(shape, 9.0);
+  for (int y = 0; y < shape.rows; ++y)
+    for (int x = 0; x < shape.cols; ++x) {
+      double best = 1e9;
+      for (const cv::Point& p : on) best = std::min(best, std::hypot(x - p.x, y - p.y));
+      ASSERT_EQ(near.at<uchar>(y, x), best <= 9.0 ? 255 : 0) << x << "," << y;
+    }
+  EXPECT_EQ(cv::countNonZero(within_distance(cv::Mat(20, 20, CV_8U, cv::Scalar(0)), 5.0)), 0);
 }
 
 TEST(Image, ToLabAgreesWithOpenCvOnEveryLevelAndRandomColours) {
