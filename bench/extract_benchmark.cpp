@@ -5,7 +5,8 @@
 // BM_GrabCutSolve and BM_CvGrabCut time grabcut_solve against cv::grabCut on the same box
 // (3 iterations from the 3 % box at the box choice's 200 px, and at working_size's 320 px);
 // BM_WithinDistance and BM_DiscDilation the "near the kept pieces" test of character_pieces at
-// 12 megapixels (piece_gap 0.04: 160 px) by the distance transform and by cv::dilate with a disc.
+// 12 megapixels (piece_gap 0.04: 160 px) by the distance transform and by cv::dilate with a disc;
+// BM_NearBothLabels and BM_DilateErode soft_alpha's edge band there (38 px: 2 × 1.5 × 12.5).
 //
 //   bench/extract_benchmark --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 
@@ -227,27 +228,46 @@ const cv::Mat& big_mask() {
 }
 constexpr int kBigGap = 160;  // 0.04 × 4000
 
-void BM_WithinDistance(benchmark::State& state) {
+// Times `f(mask)` on big_mask().
+template <class F>
+void time_on_big_mask(benchmark::State& state, F f) {
   if (big_mask().empty()) {
     state.SkipWithError("../shared/data/masks not found");
     return;
   }
-  for (auto _ : state)
-    benchmark::DoNotOptimize(charanim::within_distance(big_mask(), kBigGap).data);
+  for (auto _ : state) benchmark::DoNotOptimize(f(big_mask()).data);
+}
+
+void BM_WithinDistance(benchmark::State& state) {
+  time_on_big_mask(state, [](const cv::Mat& m) { return charanim::within_distance(m, kBigGap); });
 }
 
 void BM_DiscDilation(benchmark::State& state) {
-  if (big_mask().empty()) {
-    state.SkipWithError("../shared/data/masks not found");
-    return;
-  }
   const cv::Mat disc =
       cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * kBigGap + 1, 2 * kBigGap + 1});
-  for (auto _ : state) {
+  time_on_big_mask(state, [&](const cv::Mat& m) {
     cv::Mat near;
-    cv::dilate(big_mask(), near, disc);
-    benchmark::DoNotOptimize(near.data);
-  }
+    cv::dilate(m, near, disc);
+    return near;
+  });
+}
+
+constexpr int kBigSoftBand = 38;
+
+void BM_NearBothLabels(benchmark::State& state) {
+  time_on_big_mask(state,
+                   [](const cv::Mat& m) { return charanim::near_both_labels(m, kBigSoftBand); });
+}
+
+void BM_DilateErode(benchmark::State& state) {
+  const cv::Mat se =
+      cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * kBigSoftBand + 1, 2 * kBigSoftBand + 1});
+  time_on_big_mask(state, [&](const cv::Mat& m) {
+    cv::Mat grown, shrunk;
+    cv::dilate(m, grown, se);
+    cv::erode(m, shrunk, se);
+    return cv::Mat(grown != shrunk);
+  });
 }
 
 // The same extraction on the picture scaled to one megapixel (the ≤ 1.5 s target).
@@ -282,6 +302,8 @@ BENCHMARK(BM_CvGrabCut)
     ->UseRealTime();
 BENCHMARK(BM_WithinDistance)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_DiscDilation)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_NearBothLabels)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_DilateErode)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_ExtractOneMegapixel)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace

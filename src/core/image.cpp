@@ -2,6 +2,8 @@
 
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 #include <opencv2/imgproc.hpp>
 
@@ -81,6 +83,47 @@ cv::Mat within_distance(const cv::Mat& mask, double r) {
   cv::Mat distance;  // to the nearest pixel of the mask
   cv::distanceTransform(mask == 0, distance, cv::DIST_L2, cv::DIST_MASK_PRECISE);
   return distance <= r;
+}
+
+cv::Mat near_both_labels(const cv::Mat& hard, int r) {
+  CHARANIM_ASSERT(hard.type() == CV_8UC1 && r >= 0);
+  const cv::Mat se = cv::getStructuringElement(cv::MORPH_ELLIPSE, cv::Size(2 * r + 1, 2 * r + 1));
+  std::vector<int> half(static_cast<std::size_t>(2 * r + 1), -1);  // per row of se: −1 = empty
+  for (int i = 0; i < se.rows; ++i)
+    for (int j = 0; j < se.cols; ++j)
+      if (se.at<std::uint8_t>(i, j)) {
+        half[static_cast<std::size_t>(i)] = r - j;  // the element is symmetric about its centre
+        break;
+      }
+  const int W = hard.cols, H = hard.rows;
+  cv::Mat prefix(H, W + 1, CV_32S);  // non-zero pixels in row y before column x
+  for (int y = 0; y < H; ++y) {
+    int* c = prefix.ptr<int>(y);
+    const std::uint8_t* h = hard.ptr<std::uint8_t>(y);
+    c[0] = 0;
+    for (int x = 0; x < W; ++x) c[x + 1] = c[x] + (h[x] != 0);
+  }
+  cv::Mat out = within_distance(hard, r + 1) & within_distance(hard == 0, r + 1);
+  cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
+    for (int y = rows.start; y < rows.end; ++y) {
+      std::uint8_t* o = out.ptr<std::uint8_t>(y);
+      for (int x = 0; x < W; ++x) {
+        if (!o[x]) continue;
+        bool fg = false, bg = false;
+        for (int dy = -r; dy <= r && !(fg && bg); ++dy) {
+          const int yy = y + dy, w = half[static_cast<std::size_t>(dy + r)];
+          if (yy < 0 || yy >= H || w < 0) continue;
+          const int x0 = std::max(0, x - w), x1 = std::min(W - 1, x + w);
+          const int* c = prefix.ptr<int>(yy);
+          const int n = c[x1 + 1] - c[x0];
+          fg = fg || n > 0;
+          bg = bg || n < x1 - x0 + 1;
+        }
+        o[x] = fg && bg ? 255 : 0;
+      }
+    }
+  });
+  return out;
 }
 
 bool is_constant(const cv::Mat& alpha, int value) {

@@ -26,8 +26,8 @@ cv::Mat soft_alpha(const cv::Mat& hard, const cv::Mat& guide, double upsampling,
                                      : std::max(2, static_cast<int>(std::lround(1.5 * upsampling)));
   const int band = o.band_px > 0 ? o.band_px : 2 * radius;
   // Only the band around the boundary is filtered: crop to its bounding box (plus the radius).
-  // Within `band` of both labels.
-  const cv::Mat edge_band = within_distance(hard, band) & within_distance(hard == 0, band);
+  // Both labels within the elliptic element of radius `band`.
+  const cv::Mat edge_band = near_both_labels(hard, band);
   cv::Mat out = hard.clone();
   std::vector<cv::Point> pts;
   cv::findNonZero(edge_band, pts);

@@ -48,6 +48,14 @@ cv::Mat resize_mask(const cv::Mat& mask, cv::Size size);
 // structuring element costs r rows per pixel, seconds at 12 megapixels). Returns 0 / 255.
 cv::Mat within_distance(const cv::Mat& mask, double r);
 
+// The pixels whose neighbourhood under OpenCV's elliptic structuring element of radius `r`
+// (cv::getStructuringElement(MORPH_ELLIPSE, 2r + 1)) holds both labels of `hard` (CV_8UC1,
+// 0 / 255): exactly cv::dilate(hard, se) != cv::erode(hard, se), without their cost of 2r + 1
+// rows per pixel. The element lies within the disc of radius r + ½, so only pixels within r + 1
+// of both labels (within_distance) are tested, each row by row of the element against prefix
+// counts of the non-zero pixels along the picture's rows. Returns 0 / 255.
+cv::Mat near_both_labels(const cv::Mat& hard, int r);
+
 // True when every pixel of `alpha` equals `value`.
 bool is_constant(const cv::Mat& alpha, int value);
 

@@ -74,6 +74,30 @@ TEST(Image, WithinDistanceIsTheEuclideanDisc) {
   EXPECT_EQ(cv::countNonZero(within_distance(cv::Mat(20, 20, CV_8U, cv::Scalar(0)), 5.0)), 0);
 }
 
+// What a dilation and an erosion by OpenCV's elliptic element tell apart, pixel for pixel, for
+// small and large radii, on blobs that touch the picture's edges and on a single pixel.
+TEST(Image, NearBothLabelsIsWhereDilationAndErosionDiffer) {
+  cv::Mat blobs(120, 160, CV_8U, cv::Scalar(0));
+  cv::RNG rng(3);
+  for (int i = 0; i < 12; ++i)
+    cv::ellipse(blobs, {rng.uniform(-10, 170), rng.uniform(-10, 130)},
+                {rng.uniform(2, 30), rng.uniform(2, 30)}, rng.uniform(0, 180), 0, 360,
+                cv::Scalar(255), cv::FILLED);
+  cv::Mat dot(40, 40, CV_8U, cv::Scalar(0));
+  dot.at<uchar>(20, 20) = 255;
+  for (const cv::Mat* m : {&blobs, &dot})
+    for (int r : {0, 1, 2, 5, 13, 38}) {
+      const cv::Mat se = cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1});
+      cv::Mat grown, shrunk;
+      cv::dilate(*m, grown, se);
+      cv::erode(*m, shrunk, se);
+      const cv::Mat expected = grown != shrunk;
+      if (r > 0) ASSERT_GT(cv::countNonZero(expected), 0);  // r = 0: the element is one pixel
+      EXPECT_EQ(cv::countNonZero(near_both_labels(*m, r) != expected), 0) << "r " << r;
+    }
+  EXPECT_EQ(cv::countNonZero(near_both_labels(cv::Mat(30, 30, CV_8U, cv::Scalar(255)), 4)), 0);
+}
+
 TEST(Image, ToLabAgreesWithOpenCvOnEveryLevelAndRandomColours) {
   // Every grey level and every primary ramp, then random colours: the hand-written conversion
   // must give OpenCV's float COLOR_BGR2Lab to well within a just-noticeable difference (≈ 1–2
