@@ -36,8 +36,14 @@ struct EdgeProposalOptions {
   double padding = 0.10;    // a proposal is padded by this share of the long side before GrabCut
   // In the box choice a proposal counts this much less than its box_score: a box around a part
   // of the character (a coat without the head and skirt, whose colours the background also has)
-  // can score about as well as the box around all of it.
-  double margin = 0.04;
+  // can score about as well as the box around all of it. Measured with the box_score of
+  // extract.cpp (tools/evaluate_extraction, mean IoU on masks/ (single-subject) / composites/):
+  // 0.04 and 0.03 0.764 (0.812) / 0.836; 0.02, 0.015 and 0.01 0.764 (0.812) / 0.855, the
+  // squirrel beside the lit rock found alone (0.475 → 0.952: its proposal scores 0.024 above the
+  // 3 % box); 0 0.764 (0.812) / 0.854, the troll's proposal (0.006 above the inner box) winning
+  // with less of him (0.854 → 0.832). 0.015 lies mid-way between those two flips. Two-pose EPE
+  // and mirror mode's ghosting ratio (issue 6's guards) are the same at 0.04 and 0.02.
+  double margin = 0.015;
   std::optional<std::string> validate() const;
 };
 

@@ -207,6 +207,24 @@ TEST(Extract, EdgeBoxProposalLeavesTheLitRockOut) {
   EXPECT_LT(iou(rock.alpha, t.mask), 0.6);
 }
 
+// The squirrel reading before a lit rock face: his proposal scores 0.024 above the 3 % box,
+// which takes the rock in with him. The proposal's margin (0.015) lets it win; the 0.04 once
+// used did not.
+TEST(Extract, AProposalAheadByLessThanTheOldMarginWins) {
+  CHARANIM_REQUIRE_SHARED_DATA(data);
+  const Truth t =
+      load_truth(data, "composites/composite_openclipart_cartoon_squirrel_mike_sm1", ".jpg");
+  ASSERT_FALSE(t.picture.empty() || t.mask.empty());
+  const Matte m = extract_character(Image{t.picture, cv::Mat()});
+  EXPECT_EQ(m.summary.box_from, "edge-box");
+  EXPECT_GE(iou(m.alpha, t.mask), 0.9);
+  ExtractOptions wide;
+  wide.proposals.margin = 0.04;
+  const Matte rock = extract_character(Image{t.picture, cv::Mat()}, wide);
+  EXPECT_EQ(rock.summary.box_from, "centred");
+  EXPECT_LT(iou(rock.alpha, t.mask), 0.6);
+}
+
 // A scarecrow on a plain wall: his hat and face, in colours of their own, are a few pixels
 // above his collar. The regions' box leaves them out; the colours left out next to the matte
 // count as his missing part, so a box that holds the head wins (0.77 when they did not).
