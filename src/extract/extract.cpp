@@ -21,6 +21,7 @@
 #include "charanim/core/options.hpp"
 #include "charanim/core/random.hpp"
 #include "charanim/extract/edge_proposals.hpp"
+#include "charanim/extract/grabcut_solve.hpp"
 
 namespace charanim {
 
@@ -232,11 +233,13 @@ cv::Rect centred_box(cv::Size size, double margin, bool open_bottom = false) {
 
 // GrabCut's first pass alone (from the box, `iterations`) on a small copy; empty when it keeps
 // nothing.
-cv::Mat quick_grabcut(const cv::Mat& bgr, const cv::Rect& box, int iterations, std::uint64_t seed) {
+cv::Mat quick_grabcut(const cv::Mat& bgr, const cv::Rect& box, int iterations, std::uint64_t seed,
+                      const GrabCutPairs* pairs = nullptr) {
   SeededRng rng(seed);  // each call from the same seed: results do not depend on call order
   GrabCutInput quick;
   quick.bgr = bgr;
   quick.box = box;
+  quick.pairs = pairs;
   GrabCutRefineOptions o;
   o.rect_iterations = iterations;
   o.constrain = false;
@@ -255,11 +258,13 @@ struct Candidate {
   double score = -std::numeric_limits<double>::infinity();
 };
 
-Candidate try_box(const cv::Mat& bgr, const cv::Rect& box, int iterations, std::uint64_t seed) {
+Candidate try_box(const cv::Mat& bgr, const GrabCutPairs& pairs, const cv::Rect& box,
+                  int iterations, std::uint64_t seed) {
   Candidate c;
   c.box = box & cv::Rect(0, 0, bgr.cols, bgr.rows);
   if (c.box.width < 4 || c.box.height < 4) return c;
-  c.fg = quick_grabcut(bgr, c.box, iterations, seed);  // same seed for all: order-independent
+  c.fg =
+      quick_grabcut(bgr, c.box, iterations, seed, &pairs);  // same seed for all: order-independent
   if (!c.fg.empty()) c.score = box_score(bgr, c.fg, c.box);
   return c;
 }
@@ -348,6 +353,9 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   const bool need_quick = choosing || (options.coarse_first_pass && options.hint_mask.empty());
   const cv::Mat quick = need_quick ? resized(image.bgr, cs) : cv::Mat();
   const cv::Size qsize = quick.size();
+  // The quick passes' pair weights, shared by all of them (the box choice's only).
+  const std::optional<GrabCutPairs> quick_pairs =
+      choosing ? std::optional<GrabCutPairs>(std::in_place, quick) : std::nullopt;
   const int qpad = std::max(
       1, static_cast<int>(std::lround(options.box_padding * std::max(qsize.width, qsize.height))));
   const int quick_iterations = options.grabcut.rect_iterations;
@@ -483,7 +491,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
         jobs.erase(jobs.begin());
         ++running;
       }
-      Candidate c = try_box(quick, job.second, quick_iterations, options.seed);
+      Candidate c = try_box(quick, *quick_pairs, job.second, quick_iterations, options.seed);
       std::unique_lock<std::mutex> lock(jobs_mutex);
       candidates[job.first] = std::move(c);
       done[job.first] = true;

@@ -36,12 +36,13 @@ cv::Mat eroded(const cv::Mat& mask, int r) {
 // cv::grabCut(bgr, mask, box, …, iterations, mode) for GC_INIT_WITH_RECT and GC_INIT_WITH_MASK,
 // solved by grabcut_solve (the same labels, only the free pixels as nodes, the max-flow reused
 // between iterations).
-void run_grabcut(const cv::Mat& bgr, cv::Mat& mask, const cv::Rect& box, int iterations, int mode) {
+void run_grabcut(const cv::Mat& bgr, cv::Mat& mask, const cv::Rect& box, int iterations, int mode,
+                 const GrabCutPairs* pairs) {
   if (mode == cv::GC_INIT_WITH_RECT) {  // as cv::grabCut's initMaskWithRect
     mask.setTo(cv::GC_BGD);
     mask(box & cv::Rect(0, 0, bgr.cols, bgr.rows)).setTo(cv::GC_PR_FGD);
   }
-  grabcut_solve(bgr, mask, iterations);
+  grabcut_solve(bgr, mask, iterations, pairs);
 }
 
 }  // namespace
@@ -139,9 +140,9 @@ cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
   } else if (n_likely > 0 && n_likely < box.area()) {
     mask(box).setTo(cv::GC_PR_BGD);
     mask.setTo(cv::GC_PR_FGD, likely);
-    run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_MASK);
+    run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_MASK, in.pairs);
   } else {
-    run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_RECT);
+    run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_RECT, in.pairs);
   }
 
   if (o.constrain || from_coarse) {
@@ -161,7 +162,8 @@ cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
     mask.setTo(cv::GC_BGD, outside);
     const bool has_fg = cv::countNonZero((mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD)) > 0;
     const bool has_bg = cv::countNonZero((mask == cv::GC_BGD) | (mask == cv::GC_PR_BGD)) > 0;
-    if (has_fg && has_bg) run_grabcut(in.bgr, mask, box, o.mask_iterations, cv::GC_INIT_WITH_MASK);
+    if (has_fg && has_bg)
+      run_grabcut(in.bgr, mask, box, o.mask_iterations, cv::GC_INIT_WITH_MASK, in.pairs);
   }
 
   const cv::Mat hard = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);

@@ -186,6 +186,15 @@ double contrast_beta(const cv::Mat& bgr) {
              : 1.0 / (2.0 * sum / static_cast<double>(pairs));
 }
 
+// The smoothness weight of eq. 11 of the pair of p and its neighbour kNeighbours[k] (inside the
+// picture), γ / dist · exp(−β ‖z_m − z_n‖²), dist = √2 on a diagonal as GrabCut's (float) √2.
+double pair_weight(const cv::Mat& bgr, double beta, cv::Point p, int k) {
+  const double dist = kNeighbours[k].x != 0 && kNeighbours[k].y != 0 ? std::sqrt(2.0f) : 1.0;
+  return kGamma / dist *
+         std::exp(-beta *
+                  squared_difference(bgr.at<cv::Vec3b>(p), bgr.at<cv::Vec3b>(p + kNeighbours[k])));
+}
+
 bool is_free(std::uint8_t label) { return label == cv::GC_PR_BGD || label == cv::GC_PR_FGD; }
 bool is_character(std::uint8_t label) { return label == cv::GC_FGD || label == cv::GC_PR_FGD; }
 
@@ -196,7 +205,21 @@ void out_of_memory(const char*) { throw std::bad_alloc(); }
 
 }  // namespace
 
-void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations) {
+GrabCutPairs::GrabCutPairs(const cv::Mat& bgr)
+    : weights(bgr.size(), CV_64FC4, cv::Scalar::all(0)), beta(contrast_beta(bgr)) {
+  CHARANIM_ASSERT(bgr.type() == CV_8UC3);
+  cv::parallel_for_(cv::Range(0, bgr.rows), [&](const cv::Range& r) {
+    for (int y = r.start; y < r.end; ++y)
+      for (int x = 0; x < bgr.cols; ++x)
+        for (int k = 0; k < 4; ++k) {
+          const cv::Point q = cv::Point(x, y) + kNeighbours[k];
+          if (q.x < 0 || q.y < 0 || q.x >= bgr.cols) continue;
+          weights.at<cv::Vec4d>(y, x)[k] = pair_weight(bgr, beta, {x, y}, k);
+        }
+  });
+}
+
+void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations, const GrabCutPairs* pairs) {
   CHARANIM_ASSERT(bgr.type() == CV_8UC3 && mask.type() == CV_8UC1 && mask.size() == bgr.size());
   CHARANIM_ASSERT(iterations >= 1);
   const cv::Size size = bgr.size();
@@ -230,27 +253,32 @@ void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations) {
   };
   gather();
 
-  // The smoothness weights of each node's eight neighbours (eq. 11), 0 beyond the picture; and
-  // the weights towards definite neighbours, which join the node's terminal weights.
-  const double beta = contrast_beta(bgr);
-  std::vector<std::array<double, 8>> smooth(nodes.size());
+  // The smoothness weights of each node's pairs with the free neighbours behind it (its edges,
+  // eq. 11; 0 beyond the picture), and the weights towards its definite neighbours, which join
+  // its terminal weights. A pair with a free neighbour ahead is that neighbour's edge.
+  CHARANIM_ASSERT(!pairs || pairs->weights.size() == size);
+  const double beta = pairs ? pairs->beta : contrast_beta(bgr);
+  std::vector<std::array<double, 4>> smooth(nodes.size());
   std::vector<std::array<double, 2>> fixed(nodes.size());  // towards source (character), sink
   cv::parallel_for_(cv::Range(0, n_nodes), [&](const cv::Range& r) {
     for (int i = r.start; i < r.end; ++i) {
       const auto j = static_cast<std::size_t>(i);
       const cv::Point p = nodes[j];
-      const cv::Vec3b c = bgr.at<cv::Vec3b>(p);
       fixed[j] = {0.0, 0.0};
       for (int k = 0; k < 8; ++k) {
         const cv::Point q = p + kNeighbours[k];
         const bool inside = q.x >= 0 && q.y >= 0 && q.x < size.width && q.y < size.height;
-        const double dist =
-            kNeighbours[k].x != 0 && kNeighbours[k].y != 0 ? std::sqrt(2.0f) : 1.0;  // as GrabCut
-        const double w =
-            inside ? kGamma / dist * std::exp(-beta * squared_difference(c, bgr.at<cv::Vec3b>(q)))
-                   : 0.0;
-        smooth[j][k] = w;
-        if (w == 0 || node.at<int>(q) >= 0) continue;
+        const bool free_neighbour = inside && node.at<int>(q) >= 0;
+        if (!inside || (k >= 4 && free_neighbour)) {
+          if (k < 4) smooth[j][static_cast<std::size_t>(k)] = 0.0;
+          continue;
+        }
+        // The table holds each pair once, at the pixel ahead of it (‖z_m − z_n‖² is symmetric).
+        const double w = pairs ? (k < 4 ? pairs->weights.at<cv::Vec4d>(p)[k]
+                                        : pairs->weights.at<cv::Vec4d>(q)[k - 4])
+                               : pair_weight(bgr, beta, p, k);
+        if (k < 4) smooth[j][static_cast<std::size_t>(k)] = w;
+        if (w == 0 || free_neighbour) continue;
         // A definite neighbour: labels unlike it cost the pair.
         fixed[j][is_character(mask.at<std::uint8_t>(q)) ? 0 : 1] += w;
       }

@@ -66,6 +66,8 @@ struct GrabCutRefineOptions {
   std::optional<std::string> validate() const;
 };
 
+struct GrabCutPairs;  // grabcut_solve.hpp
+
 struct GrabCutInput {
   cv::Mat bgr;            // CV_8UC3 working-size picture
   cv::Rect box;           // box of the character (working size)
@@ -74,6 +76,8 @@ struct GrabCutInput {
   cv::Mat likely_fg;      // CV_8U 255 = probably the character (first pass GC_PR_FGD), may be empty
   cv::Mat coarse_fg;      // CV_8U 255 = the first pass's character found at a smaller size, may be empty:
                           // when given, it replaces the first pass (any size, resized here)
+  const GrabCutPairs* pairs = nullptr;  // `bgr`'s pair weights when several passes share
+                                        // them (grabcut_solve.hpp), may be null
 };
 
 // Returns the hard matte (CV_8U 0/255) at working size: GrabCut's foreground, in its largest

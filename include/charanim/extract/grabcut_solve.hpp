@@ -26,6 +26,22 @@ namespace charanim {
 // energy (γ = 50, β from `bgr`'s neighbouring pairs). The free pixels get the labels of the cut.
 // Throws Error(nothing_to_animate) when a label has no pixel to learn from (where cv::grabCut
 // throws too).
-void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations);
+//
+// `pairs`, when given, are `bgr`'s (GrabCutPairs below): passes that share a picture compute its
+// pair weights once; the labels are the same bytes either way.
+struct GrabCutPairs;
+void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations,
+                   const GrabCutPairs* pairs = nullptr);
+
+// The smoothness term's pair weights of a picture (eq. 11): β of its neighbouring pairs and,
+// at each pixel, the weights γ / dist · exp(−β ‖z_m − z_n‖²) of its pairs with the four
+// neighbours behind it in raster order (left, up-left, up, up-right; 0 beyond the picture). They
+// depend on the picture alone, so the box choice's six quick passes on one small copy share
+// them (4 exponentials per pixel once, instead of up to 8 per free pixel in every pass).
+struct GrabCutPairs {
+  explicit GrabCutPairs(const cv::Mat& bgr);  // CV_8UC3
+  cv::Mat weights;                            // CV_64FC4, the size of the picture
+  double beta;
+};
 
 }  // namespace charanim

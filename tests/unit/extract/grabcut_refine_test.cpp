@@ -233,18 +233,21 @@ cv::Mat cv_grabcut_from_box(const cv::Mat& bgr, const cv::Rect& box, int iterati
   return mask;
 }
 
-// grabcut_solve from the same box and RNG state.
-cv::Mat solved_from_box(const cv::Mat& bgr, const cv::Rect& box, int iterations) {
+// grabcut_solve from the same box and RNG state (with the picture's pair weights shared when
+// `pairs` is given).
+cv::Mat solved_from_box(const cv::Mat& bgr, const cv::Rect& box, int iterations,
+                        const GrabCutPairs* pairs = nullptr) {
   cv::Mat mask(bgr.size(), CV_8U, cv::Scalar(cv::GC_BGD));
   mask(box).setTo(cv::GC_PR_FGD);
   cv::theRNG().state = 5;
-  grabcut_solve(bgr, mask, iterations);
+  grabcut_solve(bgr, mask, iterations, pairs);
   return mask;
 }
 
 // Only the free pixels are nodes and the max-flow goes on from the last iteration's flow and
 // trees, but the labels are cv::grabCut's, after one iteration (a fresh solve) and after three
-// (two solves on the reused flow), on a scene where the later iterations move the labels.
+// (two solves on the reused flow), on a scene where the later iterations move the labels; and
+// so they are with the picture's pair weights computed once and shared (GrabCutPairs).
 TEST(GrabCutSolve, LabelsAreCvGrabCutsAfterOneAndAfterThreeIterations) {
   cv::Mat truth;
   const cv::Mat bgr = striped_character_on_blocks(truth);
@@ -254,10 +257,14 @@ TEST(GrabCutSolve, LabelsAreCvGrabCutsAfterOneAndAfterThreeIterations) {
   ASSERT_GT(cv::countNonZero(theirs1 != theirs3), 100);  // the reused flow has work to do
   EXPECT_EQ(cv::countNonZero(solved_from_box(bgr, box, 1) != theirs1), 0);
   EXPECT_EQ(cv::countNonZero(solved_from_box(bgr, box, 3) != theirs3), 0);
+  const GrabCutPairs pairs(bgr);  // as the box choice's passes share them
+  EXPECT_EQ(cv::countNonZero(solved_from_box(bgr, box, 1, &pairs) != theirs1), 0);
+  EXPECT_EQ(cv::countNonZero(solved_from_box(bgr, box, 3, &pairs) != theirs3), 0);
 }
 
 // The same on real pictures at the box choice's size (200 px, the 3 % box, 3 iterations):
-// a painted sprite and a cartoon pasted on photos (JPEG, ../shared/data/composites).
+// a painted sprite and a cartoon pasted on photos (JPEG, ../shared/data/composites), with the
+// pair weights computed in the pass and shared.
 TEST(GrabCutSolve, LabelsAreCvGrabCutsOnRealPictures) {
   const std::filesystem::path folder = std::filesystem::path(CHARANIM_SHARED_DATA) / "composites";
   for (const char* name :
@@ -273,6 +280,8 @@ TEST(GrabCutSolve, LabelsAreCvGrabCutsOnRealPictures) {
     const cv::Mat theirs = cv_grabcut_from_box(bgr, box, 3);
     ASSERT_GT(cv::countNonZero(theirs == cv::GC_PR_FGD), 0.05 * box.area());
     EXPECT_EQ(cv::countNonZero(solved_from_box(bgr, box, 3) != theirs), 0);
+    const GrabCutPairs pairs(bgr);
+    EXPECT_EQ(cv::countNonZero(solved_from_box(bgr, box, 3, &pairs) != theirs), 0);
   }
 }
 
