@@ -41,8 +41,10 @@ struct EdgeProposalOptions {
   // 0.04 and 0.03 0.764 (0.812) / 0.836; 0.02, 0.015 and 0.01 0.764 (0.812) / 0.855, the
   // squirrel beside the lit rock found alone (0.475 → 0.952: its proposal scores 0.024 above the
   // 3 % box); 0 0.764 (0.812) / 0.854, the troll's proposal (0.006 above the inner box) winning
-  // with less of him (0.854 → 0.832). 0.015 lies mid-way between those two flips. Two-pose EPE
-  // and mirror mode's ghosting ratio (issue 6's guards) are the same at 0.04 and 0.02.
+  // with less of him (0.854 → 0.832). 0.015 lies mid-way between those two flips (from the
+  // candidates' score gaps, every margin from 0.006 to 0.023 makes the same choices there).
+  // Two-pose EPE and mirror mode's ghosting ratio (issue 6's guards) are the same at 0.04, 0.02
+  // and 0.015 (2.422 px, 0.793).
   double margin = 0.015;
   std::optional<std::string> validate() const;
 };
