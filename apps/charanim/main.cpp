@@ -2,6 +2,8 @@
 // The CLI only parses arguments into the library's options and calls the pipeline.
 
 #include <csignal>
+#include <cstdint>
+#include <cstdlib>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -9,6 +11,7 @@
 #include <unistd.h>
 #if defined(__GLIBC__)
 #include <malloc.h>
+#include <sys/mman.h>
 #endif
 
 #include <CLI/CLI.hpp>
@@ -30,17 +33,40 @@ extern "C" void on_signal(int signal) {
   ::_exit(128 + signal);
 }
 
-// glibc serves blocks over 128 KiB with fresh mmap pages until its adaptive threshold has
-// grown, and gives freed memory back at once: a one-picture run pays a page fault for every
-// page of every picture-sized buffer. Keeping up to 64 MiB blocks on the heap and returning
-// memory only above 256 MiB of free top makes `extract` 10–25% faster (median of 7 runs on
-// ../shared/data/masks: grabcut_person7 361 → 305 ms, alphamatting_GT04 481 → 438 ms,
-// grabcut_106024 839 → 624 ms) for a peak resident size 4% higher (`animate` of the bundled
-// wizard 113 → 118 MB, of portraits/painting_mona-lisa 235 → 243 MB).
+// A one-picture run touches every page of its buffers for the first time, and each first touch
+// is a page fault: on a virtual machine (measured here: 8–9 µs per 4 KiB page) that was about a
+// fifth of `extract`'s time. Two settings of glibc's allocator (mallopt):
+//  - blocks up to 64 MiB come from the heap, not from fresh mmap pages, and freed memory goes back
+//    to the system only above kHeapReserve + 256 MiB of free top, so a buffer freed by one stage
+//    is the next stage's without new faults. Measured alone (median of 7 runs on
+//    ../shared/data/masks: grabcut_person7 361 → 305 ms, alphamatting_GT04 481 → 438 ms,
+//    grabcut_106024 839 → 624 ms), for a peak resident size 4% higher;
+//  - the heap's first kHeapReserve bytes are set aside at once (address space only, nothing is
+//    touched) and marked for transparent huge pages (madvise MADV_HUGEPAGE, used by the kernel
+//    when its THP mode is "madvise" or "always"), and every thread allocates from that one heap
+//    (M_ARENA_MAX 1; glibc would give each thread an arena of its own, with 4 KiB pages): one
+//    fault per 2 MiB instead of one per 4 KiB.
+// The second, on grabcut_65019 of masks/ (median of 5 runs, `/usr/bin/time -f %R`): 16,100 →
+// 6,800 minor faults, extraction 333 → 275 ms, peak resident size unchanged (128 → 123 MB).
+// Where the kernel has no transparent huge pages the advice is ignored.
 void tune_allocator() {
 #if defined(__GLIBC__)
+  constexpr std::size_t kHeapReserve = std::size_t{512} << 20;
   mallopt(M_MMAP_THRESHOLD, 64 << 20);
-  mallopt(M_TRIM_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, static_cast<int>(kHeapReserve + (std::size_t{256} << 20)));
+  mallopt(M_ARENA_MAX, 1);
+  // One block from the heap with a top pad of kHeapReserve: the heap grows by that much at once.
+  mallopt(M_TOP_PAD, static_cast<int>(kHeapReserve));
+  auto* const start = static_cast<char*>(sbrk(0));
+  void* volatile probe = std::malloc(std::size_t{1} << 20);  // volatile: the pair is not elided
+  std::free(probe);
+  auto* const end = static_cast<char*>(sbrk(0));
+  mallopt(M_TOP_PAD, 128 << 10);  // glibc's default for later growth
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  auto* const from = reinterpret_cast<char*>((reinterpret_cast<std::uintptr_t>(start) + kHuge - 1) &
+                                             ~(kHuge - 1));
+  if (start != reinterpret_cast<char*>(-1) && end > from)
+    madvise(from, static_cast<std::size_t>(end - from), MADV_HUGEPAGE);  // advice: failure is harmless
 #endif
 }
 
