@@ -3,8 +3,8 @@
 
 #include <csignal>
 #include <cstdint>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <string>
 
@@ -63,10 +63,11 @@ void tune_allocator() {
   auto* const end = static_cast<char*>(sbrk(0));
   mallopt(M_TOP_PAD, 128 << 10);  // glibc's default for later growth
   constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  auto* const from = reinterpret_cast<char*>((reinterpret_cast<std::uintptr_t>(start) + kHuge - 1) &
-                                             ~(kHuge - 1));
+  auto* const from =
+      reinterpret_cast<char*>((reinterpret_cast<std::uintptr_t>(start) + kHuge - 1) & ~(kHuge - 1));
   if (start != reinterpret_cast<char*>(-1) && end > from)
-    madvise(from, static_cast<std::size_t>(end - from), MADV_HUGEPAGE);  // advice: failure is harmless
+    madvise(from, static_cast<std::size_t>(end - from),
+            MADV_HUGEPAGE);  // advice: failure is harmless
 #endif
 }
 

@@ -13,9 +13,12 @@
 // The colour models are fitted as cv::grabCut fits them from a mask, on the same pixels — the
 // band's bounding box, which is what cv::grabCut was given here before: k-means (KMEANS_PP,
 // 10 iterations) per label, the background's first, then per iteration one hard assignment of
-// each pixel to its likeliest component and a refit; β is that box's too. So the matte is the one
-// cv::grabCut on the box gives (up to a choice among equal minimum cuts, which flat colours can
-// make: grabcut_solve.cpp), at the cost of a max-flow over the band instead of the box. Measured
+// each pixel to its likeliest component and a refit; β is that box's too. One departure: the
+// k-means runs on every band_start_step-th pixel of each label (4 by default; grabcut_refine.hpp
+// has the measurements), and the assignment and refit on all of them. With band_start_step 1 the
+// matte is the one cv::grabCut on the box gives (up to a choice among equal minimum cuts, which
+// flat colours can make: grabcut_solve.cpp), at the cost of a max-flow over the band instead of
+// the box. Measured
 // and left out: the colour models and β of the whole picture, on a grid of 20,000 samples, raise
 // mean IoU on masks/ (single-subject) / composites/ from 0.764 (0.812) / 0.836 to 0.767 (0.816) /
 // 0.839, but move two-pose EPE (issue 6's guard, at most 2.5 px) from 2.22 to 2.65 px: the blue
@@ -55,7 +58,7 @@ cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefine
   labels.setTo(cv::GC_PR_BGD, band & ~hard(roi));
   labels.setTo(cv::GC_PR_FGD, band & hard(roi));
   try {
-    grabcut_solve(bgr(roi), labels, o.band_iterations);
+    grabcut_solve(bgr(roi), labels, o.band_iterations, nullptr, o.band_start_step);
   } catch (const Error&) {
     return hard;  // a label with no pixel in the box: nothing to learn, the matte stays
   }

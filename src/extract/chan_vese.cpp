@@ -136,6 +136,10 @@ void flow(const Problem& p, const cv::Mat& phi, const ChanVeseOptions& o, const 
     const std::uint8_t* d = p.domain.ptr<std::uint8_t>(y);
     float* out = force.ptr<float>(y);
     for (int x = 0; x < p.cols; ++x) {
+      if (!d[x]) {
+        out[x] = 0;  // φ outside the domain stays as it is
+        continue;
+      }
       const int xm = std::max(x - 1, 0), xp = std::min(x + 1, p.cols - 1);
       // Curvature κ = div(∇φ/|∇φ|) from central differences.
       const float fx = 0.5f * (f[xp] - f[xm]);
@@ -144,11 +148,8 @@ void flow(const Problem& p, const cv::Mat& phi, const ChanVeseOptions& o, const 
       const float fyy = fp[x] - 2 * f[x] + fm[x];
       const float fxy = 0.25f * (fp[xp] - fp[xm] - fm[xp] + fm[xm]);
       const float g2 = fx * fx + fy * fy + kEta;
-      const float kappa = (fxx * fy * fy - 2 * fx * fy * fxy + fyy * fx * fx) / (g2 * std::sqrt(g2));
-      if (!d[x]) {
-        out[x] = 0;  // φ outside the domain stays as it is
-        continue;
-      }
+      const float kappa =
+          (fxx * fy * fy - 2 * fx * fy * fxy + fyy * fx * fx) / (g2 * std::sqrt(g2));
       const float data_force = -l1 * sq_dist(u[x], c1) + l2 * sq_dist(u[x], c2);
       out[x] = dirac(f[x], eps) * (mu * std::clamp(kappa, -2.0f, 2.0f) - nu + data_force);
     }

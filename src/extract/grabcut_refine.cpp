@@ -21,7 +21,8 @@ std::optional<std::string> GrabCutRefineOptions::validate() const {
                         check_range("grabcut.piece_gap", piece_gap, 0.0, 0.2),
                         check_range("grabcut.hole_fraction", hole_fraction, 0.0, 0.5),
                         check_range("grabcut.band", band, 0.0, 0.2),
-                        check_range("grabcut.band_iterations", band_iterations, 1, 20)});
+                        check_range("grabcut.band_iterations", band_iterations, 1, 20),
+                        check_range("grabcut.band_start_step", band_start_step, 1, 64)});
 }
 
 namespace {

@@ -127,18 +127,24 @@ struct LabelSamples {
   std::vector<int> component;
   ColourMixture model;
 
-  // k-means into K clusters, or as many as there are samples (as cv::grabCut 4.x).
-  void start() {
-    CHARANIM_ASSERT(!colour.empty());
-    cv::Mat data(static_cast<int>(colour.size()), 3, CV_32F);
+  // k-means into K clusters, or as many as there are samples (as cv::grabCut 4.x), on every
+  // `step`-th sample (1: all of them, as cv::grabCut); the model is fitted to those.
+  void start(int step) {
+    CHARANIM_ASSERT(!colour.empty() && step >= 1);
+    const auto stride = static_cast<std::size_t>(step);
+    std::vector<cv::Vec3d> used;
+    if (stride > 1)
+      for (std::size_t i = 0; i < colour.size(); i += stride) used.push_back(colour[i]);
+    const std::vector<cv::Vec3d>& samples = stride > 1 ? used : colour;
+    cv::Mat data(static_cast<int>(samples.size()), 3, CV_32F);
     for (int i = 0; i < data.rows; ++i)
       for (int j = 0; j < 3; ++j)
-        data.at<float>(i, j) = static_cast<float>(colour[static_cast<std::size_t>(i)][j]);
+        data.at<float>(i, j) = static_cast<float>(samples[static_cast<std::size_t>(i)][j]);
     cv::Mat labels;
     cv::kmeans(data, std::min(kComponents, data.rows), labels,
                cv::TermCriteria(cv::TermCriteria::MAX_ITER, 10, 0.0), 0, cv::KMEANS_PP_CENTERS);
     component.assign(labels.begin<int>(), labels.end<int>());
-    model.fit(colour, component);
+    model.fit(samples, component);
   }
 
   // GrabCut's assign-then-learn step.
@@ -219,9 +225,10 @@ GrabCutPairs::GrabCutPairs(const cv::Mat& bgr)
   });
 }
 
-void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations, const GrabCutPairs* pairs) {
+void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations, const GrabCutPairs* pairs,
+                   int start_step) {
   CHARANIM_ASSERT(bgr.type() == CV_8UC3 && mask.type() == CV_8UC1 && mask.size() == bgr.size());
-  CHARANIM_ASSERT(iterations >= 1);
+  CHARANIM_ASSERT(iterations >= 1 && start_step >= 1);
   const cv::Size size = bgr.size();
 
   // The free pixels are the graph's nodes, in raster order.
@@ -287,8 +294,8 @@ void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations, const Grab
 
   // GrabCut's order: the background's k-means first (drawn from cv::theRNG() even when nothing
   // is free, so that what the thread draws next is what it draws after cv::grabCut).
-  bg.start();
-  fg.start();
+  bg.start(start_step);
+  fg.start(start_step);
   if (n_nodes == 0) return;  // the labels are the mask's
   std::unique_ptr<Graph> graph;
   std::vector<std::array<double, 2>> terminal(nodes.size()), previous;

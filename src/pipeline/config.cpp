@@ -79,6 +79,7 @@ template <class V> void fields(V& v, GrabCutRefineOptions& o) {
   v("hole_fraction", o.hole_fraction);
   v("band", o.band);
   v("band_iterations", o.band_iterations);
+  v("band_start_step", o.band_start_step);
 }
 
 template <class V> void fields(V& v, SoftAlphaOptions& o) {

@@ -63,6 +63,18 @@ struct GrabCutRefineOptions {
   // 2.218 → 2.347 px.
   double band = 0.02;
   int band_iterations = 1;
+  // The band's colour models start from k-means on every band_start_step-th pixel of each label
+  // in its box (grabcut_solve's start_step; 1 = every pixel, as cv::grabCut); the iteration's
+  // assignment and refit then take every pixel. The k-means over a large character's box was the
+  // band's largest cost (30–39 ms of 61–114 on the happy boy, the peasant and alphamatting_GT16).
+  // `evaluate_extraction --no-peer --config F` (mean IoU composites/, masks/ (single-subject),
+  // median extraction ms composites/ / masks/) and issue 6's guards (two-pose mean EPE ≤ 2.5 px;
+  // mirror median ghosting ≤ 0.8 and below the circular RBF's):
+  //   1: 0.8551, 0.7643 (0.8125), 295 / 284 ms; EPE 2.422, ghosting 0.793 (RBF 0.797)
+  //   2: 0.8551, 0.7643 (0.8125), 269 / 276 ms; EPE 2.340, ghosting 0.789 (RBF 0.786: behind)
+  //   4: 0.8544, 0.7642 (0.8124), 265 / 265 ms; EPE 2.313, ghosting 0.799 (RBF 0.803)
+  //   8: 0.8548, 0.7644 (0.8122), 262 / 262 ms; EPE 2.533 (over)
+  int band_start_step = 4;
   std::optional<std::string> validate() const;
 };
 
@@ -93,11 +105,12 @@ cv::Mat grabcut_refine(const GrabCutInput& input, const GrabCutRefineOptions& op
 // character's interior foreground, the rest background. Only the band's pixels are graph nodes
 // (src/extract/band_refine.cpp; cv::grabCut would make every pixel of the band's bounding box
 // one); the colour models and β are fitted on the band's bounding box as cv::grabCut given that
-// box fits them, so the matte is the one cv::grabCut on the box gives (grabcut_solve.hpp: up to
-// a choice among equal minimum cuts). The small copy cannot hold what is a pixel or two wide there
-// (a thin leg, a hand, the gap under an arm); the band takes back what lies near the coarse
-// boundary. Then character_pieces and without_small_holes as in grabcut_refine. Returns `hard`
-// when the band is 0 or one label has no pixel in the band's box.
+// box fits them, except that the models' k-means starts on every `band_start_step`-th pixel of
+// each label. With `band_start_step` 1 the matte is the one cv::grabCut on the box gives
+// (grabcut_solve.hpp: up to a choice among equal minimum cuts). The small copy cannot hold what is
+// a pixel or two wide there (a thin leg, a hand, the gap under an arm); the band takes back what
+// lies near the coarse boundary. Then character_pieces and without_small_holes as in
+// grabcut_refine. Returns `hard` when the band is 0 or one label has no pixel in the band's box.
 cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefineOptions& options);
 
 // The character's pieces of a hard mask: its largest 8-connected piece, joined by every piece of

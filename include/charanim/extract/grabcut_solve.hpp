@@ -29,9 +29,14 @@ namespace charanim {
 //
 // `pairs`, when given, are `bgr`'s (GrabCutPairs below): passes that share a picture compute its
 // pair weights once; the labels are the same bytes either way.
+//
+// `start_step` > 1 runs the first k-means of each label on every start_step-th of its pixels in
+// raster order (a regular subsample; the first iteration's assignment and refit then take every
+// pixel): the colour models start from fewer samples than cv::grabCut's, so the labels are no
+// longer cv::grabCut's. 1 is cv::grabCut's start.
 struct GrabCutPairs;
 void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations,
-                   const GrabCutPairs* pairs = nullptr);
+                   const GrabCutPairs* pairs = nullptr, int start_step = 1);
 
 // The smoothness term's pair weights of a picture (eq. 11): β of its neighbouring pairs and,
 // at each pixel, the weights γ / dist · exp(−β ‖z_m − z_n‖²) of its pairs with the four

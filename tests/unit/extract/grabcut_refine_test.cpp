@@ -1,12 +1,16 @@
 #include "charanim/extract/grabcut_refine.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <string>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
+#include "charanim/core/image.hpp"
 #include "charanim/extract/grabcut_solve.hpp"
 #include "charanim/io/image_io.hpp"
 
@@ -208,6 +212,7 @@ TEST(GrabCutBand, SolvesWhatGrabCutOnTheBandsBoxSolves) {
     out(roi).setTo(255, (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD));
     return character_pieces(out, o.piece_fraction, o.piece_gap);  // as band_refine keeps them
   };
+  o.band_start_step = 1;  // cv::grabCut's start: k-means on every pixel
   auto ours = [&](int iterations) {
     o.band_iterations = iterations;
     cv::theRNG().state = 5;  // the k-means from the same state as cv::grabCut's
@@ -223,6 +228,44 @@ TEST(GrabCutBand, SolvesWhatGrabCutOnTheBandsBoxSolves) {
   // the second, a defect once, parts from cv::grabCut's in 1 pixel here).
   EXPECT_EQ(cv::countNonZero(ours1 != theirs1), 0);
   EXPECT_EQ(cv::countNonZero(ours2 != theirs2), 0);
+}
+
+// The band's colour models started from k-means on every 4th pixel of its box (the default)
+// instead of every pixel: on a real picture, a matte upsampled from a 320-px copy of its truth,
+// the band's cut moves few pixels and the matte is as good.
+TEST(GrabCutBand, ASubsampledStartMovesFewOfTheBandsPixels) {
+  const std::filesystem::path folder = std::filesystem::path(CHARANIM_SHARED_DATA) / "composites";
+  const cv::Mat bgr = read_image(folder / "composite_openclipart_a_happy_boy_01.jpg").bgr;
+  const cv::Mat truth =
+      cv::imread((folder / "composite_openclipart_a_happy_boy_01.mask.png").string(),
+                 cv::IMREAD_GRAYSCALE) >= 128;
+  ASSERT_EQ(truth.size(), bgr.size());
+  const double s = 320.0 / std::max(bgr.cols, bgr.rows);
+  cv::Mat small, coarse;
+  cv::resize(truth, small, cv::Size(), s, s, cv::INTER_AREA);
+  cv::resize(small >= 128, coarse, truth.size(), 0, 0, cv::INTER_NEAREST);
+  GrabCutRefineOptions o;
+  ASSERT_EQ(o.band_start_step, 4);
+  auto refined = [&](int step) {
+    o.band_start_step = step;
+    cv::theRNG().state = 5;
+    return band_refine(bgr, coarse, o);
+  };
+  const cv::Mat every = refined(1), fourth = refined(4);
+  auto iou = [&](const cv::Mat& m) {
+    return cv::countNonZero(m & truth) / static_cast<double>(cv::countNonZero(m | truth));
+  };
+  const int b = static_cast<int>(std::lround(o.band * std::max(bgr.cols, bgr.rows)));
+  const int band_px = cv::countNonZero(near_both_labels(coarse, b));
+  const int moved = cv::countNonZero(every != fourth);
+  RecordProperty("moved", moved);
+  RecordProperty("band_px", band_px);
+  RecordProperty("iou", cv::format("%.4f %.4f %.4f", iou(coarse), iou(every), iou(fourth)));
+  const int band_moved = cv::countNonZero(every != coarse);
+  RecordProperty("band_moved", band_moved);
+  EXPECT_LT(moved, 0.01 * band_px);
+  EXPECT_LT(moved, 0.25 * band_moved);  // far fewer than the band's cut itself moves
+  EXPECT_GT(iou(fourth), iou(every) - 0.002);
 }
 
 // cv::grabCut from a box (GC_INIT_WITH_RECT) on `bgr`, `iterations`, k-means from RNG state 5.
