@@ -31,6 +31,7 @@ std::optional<std::string> ExtractOptions::validate() const {
                               check_range("split_depth", split_depth, 1, 4),
                               check_range("box_padding", box_padding, 0.0, 0.5),
                               check_range("choice_size", choice_size, 32, 1024),
+                              check_range("choice_start_step", choice_start_step, 1, 64),
                               check_range("uniform_stddev", uniform_stddev, 0.0, 128.0),
                               chan_vese.validate(), regions.validate(), grabcut.validate(),
                               soft.validate(), proposals.validate()}))
@@ -233,8 +234,8 @@ cv::Rect centred_box(cv::Size size, double margin, bool open_bottom = false) {
 
 // GrabCut's first pass alone (from the box, `iterations`) on a small copy; empty when it keeps
 // nothing.
-cv::Mat quick_grabcut(const cv::Mat& bgr, const cv::Rect& box, int iterations, std::uint64_t seed,
-                      const GrabCutPairs* pairs = nullptr) {
+cv::Mat quick_grabcut(const cv::Mat& bgr, const cv::Rect& box, int iterations, int start_step,
+                      std::uint64_t seed, const GrabCutPairs* pairs = nullptr) {
   SeededRng rng(seed);  // each call from the same seed: results do not depend on call order
   GrabCutInput quick;
   quick.bgr = bgr;
@@ -242,6 +243,7 @@ cv::Mat quick_grabcut(const cv::Mat& bgr, const cv::Rect& box, int iterations, s
   quick.pairs = pairs;
   GrabCutRefineOptions o;
   o.rect_iterations = iterations;
+  o.start_step = start_step;
   o.constrain = false;
   o.hole_fraction = 0;  // the box choice scores GrabCut's own result; the final pass fills holes
   try {
@@ -259,12 +261,12 @@ struct Candidate {
 };
 
 Candidate try_box(const cv::Mat& bgr, const GrabCutPairs& pairs, const cv::Rect& box,
-                  int iterations, std::uint64_t seed) {
+                  int iterations, int start_step, std::uint64_t seed) {
   Candidate c;
   c.box = box & cv::Rect(0, 0, bgr.cols, bgr.rows);
   if (c.box.width < 4 || c.box.height < 4) return c;
-  c.fg =
-      quick_grabcut(bgr, c.box, iterations, seed, &pairs);  // same seed for all: order-independent
+  c.fg = quick_grabcut(bgr, c.box, iterations, start_step, seed,
+                       &pairs);  // same seed for all: order-independent
   if (!c.fg.empty()) c.score = box_score(bgr, c.fg, c.box);
   return c;
 }
@@ -491,7 +493,8 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
         jobs.erase(jobs.begin());
         ++running;
       }
-      Candidate c = try_box(quick, *quick_pairs, job.second, quick_iterations, options.seed);
+      Candidate c = try_box(quick, *quick_pairs, job.second, quick_iterations,
+                            options.choice_start_step, options.seed);
       std::unique_lock<std::mutex> lock(jobs_mutex);
       candidates[job.first] = std::move(c);
       done[job.first] = true;
@@ -595,7 +598,8 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   if (won && !ran_ahead) gc = chosen_input(*won);
   if (options.coarse_first_pass && !choosing && options.hint_mask.empty()) {
     // No box choice ran: the first pass runs on its own at choice_size.
-    gc.coarse_fg = quick_grabcut(quick, scale_rect(gc.box, cs / ws, qsize), quick_iterations, options.seed);
+    gc.coarse_fg = quick_grabcut(quick, scale_rect(gc.box, cs / ws, qsize), quick_iterations,
+                                 options.choice_start_step, options.seed);
   }
   summary.working_box = scale_rect(ran_ahead ? ran_ahead->box : gc.box, 1.0 / ws, full);
   cv::Mat hard_small;

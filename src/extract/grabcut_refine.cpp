@@ -22,7 +22,8 @@ std::optional<std::string> GrabCutRefineOptions::validate() const {
                         check_range("grabcut.hole_fraction", hole_fraction, 0.0, 0.5),
                         check_range("grabcut.band", band, 0.0, 0.2),
                         check_range("grabcut.band_iterations", band_iterations, 1, 20),
-                        check_range("grabcut.band_start_step", band_start_step, 1, 64)});
+                        check_range("grabcut.band_start_step", band_start_step, 1, 64),
+                        check_range("grabcut.start_step", start_step, 1, 64)});
 }
 
 namespace {
@@ -38,12 +39,12 @@ cv::Mat eroded(const cv::Mat& mask, int r) {
 // solved by grabcut_solve (the same labels, only the free pixels as nodes, the max-flow reused
 // between iterations).
 void run_grabcut(const cv::Mat& bgr, cv::Mat& mask, const cv::Rect& box, int iterations, int mode,
-                 const GrabCutPairs* pairs) {
+                 const GrabCutPairs* pairs, int start_step) {
   if (mode == cv::GC_INIT_WITH_RECT) {  // as cv::grabCut's initMaskWithRect
     mask.setTo(cv::GC_BGD);
     mask(box & cv::Rect(0, 0, bgr.cols, bgr.rows)).setTo(cv::GC_PR_FGD);
   }
-  grabcut_solve(bgr, mask, iterations, pairs);
+  grabcut_solve(bgr, mask, iterations, pairs, start_step);
 }
 
 }  // namespace
@@ -141,9 +142,11 @@ cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
   } else if (n_likely > 0 && n_likely < box.area()) {
     mask(box).setTo(cv::GC_PR_BGD);
     mask.setTo(cv::GC_PR_FGD, likely);
-    run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_MASK, in.pairs);
+    run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_MASK, in.pairs,
+                o.start_step);
   } else {
-    run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_RECT, in.pairs);
+    run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_RECT, in.pairs,
+                o.start_step);
   }
 
   if (o.constrain || from_coarse) {
@@ -164,7 +167,8 @@ cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
     const bool has_fg = cv::countNonZero((mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD)) > 0;
     const bool has_bg = cv::countNonZero((mask == cv::GC_BGD) | (mask == cv::GC_PR_BGD)) > 0;
     if (has_fg && has_bg)
-      run_grabcut(in.bgr, mask, box, o.mask_iterations, cv::GC_INIT_WITH_MASK, in.pairs);
+      run_grabcut(in.bgr, mask, box, o.mask_iterations, cv::GC_INIT_WITH_MASK, in.pairs,
+                  o.start_step);
   }
 
   const cv::Mat hard = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);

@@ -80,6 +80,7 @@ template <class V> void fields(V& v, GrabCutRefineOptions& o) {
   v("band", o.band);
   v("band_iterations", o.band_iterations);
   v("band_start_step", o.band_start_step);
+  v("start_step", o.start_step);
 }
 
 template <class V> void fields(V& v, SoftAlphaOptions& o) {
@@ -107,6 +108,7 @@ template <class V> void fields(V& v, ExtractOptions& o) {
   v("box_padding", o.box_padding);
   v("choose_box", o.choose_box);
   v("choice_size", o.choice_size);
+  v("choice_start_step", o.choice_start_step);
   v("coarse_first_pass", o.coarse_first_pass);
   v("uniform_stddev", o.uniform_stddev);
   v("chan_vese", o.chan_vese);

@@ -88,6 +88,10 @@ struct ExtractOptions {
   double box_padding = 0.03;         // padding of the character box, share of the long side
   bool choose_box = true;            // try centred boxes beside the regions' box, keep the best
   int choice_size = 200;             // long side, in pixels, of the quick GrabCuts that choose it
+  // Their k-means start on every choice_start_step-th pixel of each label (grabcut_solve's
+  // start_step). The box choice hangs on these mattes: measured (mean IoU composites/, masks/
+  // single-subject), 1: 0.8544, 0.8124; 2: 0.8107, 0.7729; 4: 0.8237, 0.8018. So 1, all of them.
+  int choice_start_step = 1;
   bool coarse_first_pass = true;     // GrabCut's first pass runs at choice_size only (coarse-to-fine)
   double uniform_stddev = 2.0;       // a picture whose colours vary less than this (0–255) is blank
   ChanVeseOptions chan_vese;         // level set parameters

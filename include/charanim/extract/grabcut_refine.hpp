@@ -19,7 +19,9 @@
 // full-size boundary is then solved again by GrabCut at full size in a band around it
 // (band_refine, `band`) and softened by soft_alpha()'s guided filter. Every GrabCut here is
 // grabcut_solve (grabcut_solve.hpp): cv::grabCut's models and energy, only the free pixels as
-// graph nodes, the max-flow reused from one iteration to the next.
+// graph nodes, the max-flow reused from one iteration to the next; at working size and in the
+// band the colour models' k-means starts on every 4th pixel of each label (`start_step`,
+// `band_start_step`), the quick passes' on every pixel.
 
 #include <optional>
 #include <string>
@@ -75,6 +77,10 @@ struct GrabCutRefineOptions {
   //   4: 0.8544, 0.7642 (0.8124), 265 / 265 ms; EPE 2.313, ghosting 0.799 (RBF 0.803)
   //   8: 0.8548, 0.7644 (0.8122), 262 / 262 ms; EPE 2.533 (over)
   int band_start_step = 4;
+  // The same for the passes at working size (grabcut_refine): k-means on every start_step-th
+  // pixel of each label. Measured as band_start_step (with it at 4): 1: 0.8544, 0.7642 (0.8124),
+  // 261 / 266 ms; 4: 0.8532, 0.7641 (0.8122), 257 / 256 ms; EPE 2.422, ghosting 0.796 (RBF 0.797).
+  int start_step = 4;
   std::optional<std::string> validate() const;
 };
 

@@ -279,11 +279,11 @@ cv::Mat cv_grabcut_from_box(const cv::Mat& bgr, const cv::Rect& box, int iterati
 // grabcut_solve from the same box and RNG state (with the picture's pair weights shared when
 // `pairs` is given).
 cv::Mat solved_from_box(const cv::Mat& bgr, const cv::Rect& box, int iterations,
-                        const GrabCutPairs* pairs = nullptr) {
+                        const GrabCutPairs* pairs = nullptr, int start_step = 1) {
   cv::Mat mask(bgr.size(), CV_8U, cv::Scalar(cv::GC_BGD));
   mask(box).setTo(cv::GC_PR_FGD);
   cv::theRNG().state = 5;
-  grabcut_solve(bgr, mask, iterations, pairs);
+  grabcut_solve(bgr, mask, iterations, pairs, start_step);
   return mask;
 }
 
@@ -325,6 +325,32 @@ TEST(GrabCutSolve, LabelsAreCvGrabCutsOnRealPictures) {
     EXPECT_EQ(cv::countNonZero(solved_from_box(bgr, box, 3) != theirs), 0);
     const GrabCutPairs pairs(bgr);
     EXPECT_EQ(cv::countNonZero(solved_from_box(bgr, box, 3, &pairs) != theirs), 0);
+  }
+}
+
+// The k-means start on every 4th pixel of each label (start_step, the working-size passes'
+// default): the labels are no longer cv::grabCut's, but on real pictures at 320 px, three
+// iterations from the 15 % box, they stay within a small share of the box.
+TEST(GrabCutSolve, ASubsampledStartStaysCloseToCvGrabCut) {
+  const std::filesystem::path folder = std::filesystem::path(CHARANIM_SHARED_DATA) / "composites";
+  for (const char* name :
+       {"composite_wesnoth_monsters_yeti.jpg", "composite_openclipart_a_happy_boy_01.jpg"}) {
+    SCOPED_TRACE(name);
+    const cv::Mat full = read_image(folder / name).bgr;
+    const double s = 320.0 / std::max(full.cols, full.rows);
+    cv::Mat bgr;
+    cv::resize(full, bgr, cv::Size(), s, s, cv::INTER_AREA);
+    const int mx = static_cast<int>(std::lround(0.15 * bgr.cols));
+    const int my = static_cast<int>(std::lround(0.15 * bgr.rows));
+    const cv::Rect box(mx, my, bgr.cols - 2 * mx, bgr.rows - 2 * my);
+    const cv::Mat theirs = cv_grabcut_from_box(bgr, box, 3);
+    const cv::Mat fg_theirs = (theirs == cv::GC_PR_FGD) | (theirs == cv::GC_FGD);
+    const cv::Mat step4 = solved_from_box(bgr, box, 3, nullptr, 4);
+    const cv::Mat fg4 = (step4 == cv::GC_PR_FGD) | (step4 == cv::GC_FGD);
+    const int differ = cv::countNonZero(fg4 != fg_theirs);
+    RecordProperty(std::string("differ_") + name, differ);
+    EXPECT_LT(differ, 0.005 * box.area());
+    EXPECT_GT(cv::countNonZero(fg4), 0.1 * box.area());
   }
 }
 
