@@ -32,7 +32,11 @@ namespace charanim {
 
 struct GrabCutRefineOptions {
   int rect_iterations = 3;        // GrabCut iterations from the box
-  int mask_iterations = 2;        // GrabCut iterations with the region constraints
+  // GrabCut iterations with the region constraints. Measured (`evaluate_extraction --no-peer
+  // --config F`: mean IoU composites/, masks/ single-subject, median ms composites/ / masks/;
+  // issue 6's guards): 2: 0.8532, 0.8122, 259 / 258 ms, EPE 2.422 px, ghosting 0.796 (RBF
+  // 0.797); 1: 0.8522, 0.8068, 247 / 250 ms, EPE 2.421 px, ghosting 0.780 (RBF 0.794).
+  int mask_iterations = 1;
   double interior_erosion = 0.015;// erosion of region interiors, share of the long side (≥ 1 px)
   bool constrain = true;          // run the constrained second pass
   // The eroded background regions become definite background too (extract.cpp; a --mask's
