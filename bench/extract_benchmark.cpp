@@ -119,7 +119,8 @@ void BM_BandRefine(benchmark::State& state) {
     state.SkipWithError("../shared/data/masks not found");
     return;
   }
-  const charanim::GrabCutRefineOptions o;
+  charanim::GrabCutRefineOptions o;
+  o.band_start_step = static_cast<int>(state.range(1));  // 1: cv::grabCut's start, like for like
   for (auto _ : state) {
     charanim::SeededRng rng(1);
     cv::Mat m = charanim::band_refine(c.pic->image.bgr, c.coarse, o);
@@ -290,7 +291,12 @@ void BM_ExtractOneMegapixel(benchmark::State& state) {
 
 BENCHMARK(BM_Extract)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GrabCutBox5)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_BandRefine)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
+// Second argument: band_start_step (1, cv::grabCut's start as BM_GrabCutOnBandBox's; 4, the
+// default).
+BENCHMARK(BM_BandRefine)
+    ->ArgsProduct({benchmark::CreateDenseRange(0, 5, 1), {1, 4}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 BENCHMARK(BM_GrabCutOnBandBox)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GrabCutSolve)
     ->ArgsProduct({benchmark::CreateDenseRange(0, 5, 1), {200, 320}})

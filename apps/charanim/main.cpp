@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <limits>
 #include <string>
 
 #include <unistd.h>
@@ -36,38 +37,45 @@ extern "C" void on_signal(int signal) {
 // A one-picture run touches every page of its buffers for the first time, and each first touch
 // is a page fault: on a virtual machine (measured here: 8–9 µs per 4 KiB page) that was about a
 // fifth of `extract`'s time. Two settings of glibc's allocator (mallopt):
-//  - blocks up to 64 MiB come from the heap, not from fresh mmap pages, and freed memory goes back
-//    to the system only above kHeapReserve + 256 MiB of free top, so a buffer freed by one stage
-//    is the next stage's without new faults. Measured alone (median of 7 runs on
+//  - blocks up to 64 MiB (32 MiB where an older glibc refuses more) come from the heap, not from
+//    fresh mmap pages, and freed memory goes back to the system only above kHeapReserve +
+//    256 MiB of free top, so a buffer freed by one stage is the next stage's without new faults.
+//    Measured alone, when the trim threshold was 256 MiB (median of 7 runs on
 //    ../shared/data/masks: grabcut_person7 361 → 305 ms, alphamatting_GT04 481 → 438 ms,
 //    grabcut_106024 839 → 624 ms), for a peak resident size 4% higher;
-//  - the heap's first kHeapReserve bytes are set aside at once (address space only, nothing is
-//    touched) and marked for transparent huge pages (madvise MADV_HUGEPAGE, used by the kernel
-//    when its THP mode is "madvise" or "always"), and every thread allocates from that one heap
-//    (M_ARENA_MAX 1; glibc would give each thread an arena of its own, with 4 KiB pages): one
-//    fault per 2 MiB instead of one per 4 KiB.
+//  - the heap's first kHeapReserve bytes are set aside at once (address space, counted as
+//    committed memory where overcommit is strict; nothing is touched) and marked for transparent
+//    huge pages (madvise MADV_HUGEPAGE, used by the kernel when its THP mode is "madvise" or
+//    "always"), and every thread allocates from that one heap (M_ARENA_MAX 1; glibc would give
+//    each thread an arena of its own, with 4 KiB pages): one fault per 2 MiB instead of one per
+//    4 KiB. Measured on 2 cores, where the threads allocate rarely and in large blocks.
 // The second, on grabcut_65019 of masks/ (median of 5 runs, `/usr/bin/time -f %R`): 16,100 →
 // 6,800 minor faults, extraction 333 → 275 ms, peak resident size unchanged (128 → 123 MB).
-// Where the kernel has no transparent huge pages the advice is ignored.
+// Where the kernel has no transparent huge pages the advice is ignored; where the heap cannot
+// grow (brk refused), malloc falls back to mmap and nothing is advised.
 void tune_allocator() {
 #if defined(__GLIBC__)
   constexpr std::size_t kHeapReserve = std::size_t{512} << 20;
-  mallopt(M_MMAP_THRESHOLD, 64 << 20);
-  mallopt(M_TRIM_THRESHOLD, static_cast<int>(kHeapReserve + (std::size_t{256} << 20)));
+  constexpr std::size_t kTrim = kHeapReserve + (std::size_t{256} << 20);
+  static_assert(kTrim <= static_cast<std::size_t>(std::numeric_limits<int>::max()));
+  // glibc 2.26–2.34 refuse a threshold over 32 MiB on 64-bit systems.
+  if (mallopt(M_MMAP_THRESHOLD, 64 << 20) == 0) mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, static_cast<int>(kTrim));
   mallopt(M_ARENA_MAX, 1);
-  // One block from the heap with a top pad of kHeapReserve: the heap grows by that much at once.
+#if defined(MADV_HUGEPAGE)
+  // One small block from the heap with a top pad of kHeapReserve: the heap grows by that much at
+  // once (the block is under glibc's smallest mmap threshold, so it comes from the heap).
   mallopt(M_TOP_PAD, static_cast<int>(kHeapReserve));
-  auto* const start = static_cast<char*>(sbrk(0));
-  void* volatile probe = std::malloc(std::size_t{1} << 20);  // volatile: the pair is not elided
+  const auto start = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  void* volatile probe = std::malloc(std::size_t{64} << 10);  // volatile: the pair is not elided
   std::free(probe);
-  auto* const end = static_cast<char*>(sbrk(0));
+  const auto end = reinterpret_cast<std::uintptr_t>(sbrk(0));
   mallopt(M_TOP_PAD, 128 << 10);  // glibc's default for later growth
   constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  auto* const from =
-      reinterpret_cast<char*>((reinterpret_cast<std::uintptr_t>(start) + kHuge - 1) & ~(kHuge - 1));
-  if (start != reinterpret_cast<char*>(-1) && end > from)
-    madvise(from, static_cast<std::size_t>(end - from),
-            MADV_HUGEPAGE);  // advice: failure is harmless
+  const std::uintptr_t from = (start + kHuge - 1) & ~(kHuge - 1);
+  if (start != static_cast<std::uintptr_t>(-1) && end > from)  // advice: failure is harmless
+    madvise(reinterpret_cast<void*>(from), static_cast<std::size_t>(end - from), MADV_HUGEPAGE);
+#endif
 #endif
 }
 

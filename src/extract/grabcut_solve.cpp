@@ -20,7 +20,8 @@
 // (measured: the same labels as cv::grabCut on the 54 JPEG pictures of masks/ and composites/,
 // 200 px, 3 iterations from the 3 % box, and 320 px, 5 iterations from the 15 % box; every matte
 // of `charanim extract` on all 59 pictures of masks/ and composites/ and the 15 of portraits/ the
-// same bytes as with cv::grabCut). Where it is not —
+// same bytes as with cv::grabCut, when every k-means started on all pixels, start_step 1, as
+// before 423ee9d). Where it is not —
 // flat-coloured drawings, whose equal neighbours give exactly equal weights, so several cuts cost
 // the same to rounding — the two solvers may pick different ones: on twopose/'s PNG drawings 5 of
 // 18 hard mattes differ, by 1 to 7,012 pixels (the troll's B, out of 111,000).

@@ -11,6 +11,7 @@
 
 #include "charanim/core/error.hpp"
 #include "charanim/core/image.hpp"
+#include "charanim/extract/extract.hpp"
 #include "charanim/extract/grabcut_solve.hpp"
 #include "charanim/io/image_io.hpp"
 
@@ -263,6 +264,7 @@ TEST(GrabCutBand, ASubsampledStartMovesFewOfTheBandsPixels) {
   RecordProperty("iou", cv::format("%.4f %.4f %.4f", iou(coarse), iou(every), iou(fourth)));
   const int band_moved = cv::countNonZero(every != coarse);
   RecordProperty("band_moved", band_moved);
+  EXPECT_GT(moved, 0);  // the subsample is used (measured: 172 pixels)
   EXPECT_LT(moved, 0.01 * band_px);
   EXPECT_LT(moved, 0.25 * band_moved);  // far fewer than the band's cut itself moves
   EXPECT_GT(iou(fourth), iou(every) - 0.002);
@@ -349,6 +351,7 @@ TEST(GrabCutSolve, ASubsampledStartStaysCloseToCvGrabCut) {
     const cv::Mat fg4 = (step4 == cv::GC_PR_FGD) | (step4 == cv::GC_FGD);
     const int differ = cv::countNonZero(fg4 != fg_theirs);
     RecordProperty(std::string("differ_") + name, differ);
+    EXPECT_GT(differ, 0);  // the subsample is used (measured: 13 and 22 pixels)
     EXPECT_LT(differ, 0.005 * box.area());
     EXPECT_GT(cv::countNonZero(fg4), 0.1 * box.area());
   }
@@ -393,6 +396,16 @@ TEST(GrabCutRefine, PieceAndHoleOptionsAreValidated) {
   o = {};
   o.band_iterations = 0;
   EXPECT_TRUE(o.validate());
+  o = {};
+  o.band_start_step = 0;
+  EXPECT_TRUE(o.validate());
+  o = {};
+  o.start_step = 0;
+  EXPECT_TRUE(o.validate());
+  ExtractOptions e;
+  EXPECT_FALSE(e.validate());
+  e.choice_start_step = 0;
+  EXPECT_TRUE(e.validate());
 }
 
 }  // namespace
