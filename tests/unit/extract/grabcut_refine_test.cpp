@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
@@ -380,28 +381,21 @@ TEST(GrabCutSolve, WithNoFreePixelTheMaskStays) {
 }
 
 TEST(GrabCutRefine, PieceAndHoleOptionsAreValidated) {
-  GrabCutRefineOptions o;
-  EXPECT_FALSE(o.validate());
-  o.piece_fraction = 1.5;
-  EXPECT_TRUE(o.validate());
-  o = {};
-  o.piece_gap = -0.1;
-  EXPECT_TRUE(o.validate());
-  o = {};
-  o.hole_fraction = 0.9;
-  EXPECT_TRUE(o.validate());
-  o = {};
-  o.band = 0.5;
-  EXPECT_TRUE(o.validate());
-  o = {};
-  o.band_iterations = 0;
-  EXPECT_TRUE(o.validate());
-  o = {};
-  o.band_start_step = 0;
-  EXPECT_TRUE(o.validate());
-  o = {};
-  o.start_step = 0;
-  EXPECT_TRUE(o.validate());
+  EXPECT_FALSE(GrabCutRefineOptions{}.validate());
+  // Each setter alone makes the defaults invalid.
+  const std::vector<void (*)(GrabCutRefineOptions&)> bad = {
+      [](GrabCutRefineOptions& o) { o.piece_fraction = 1.5; },
+      [](GrabCutRefineOptions& o) { o.piece_gap = -0.1; },
+      [](GrabCutRefineOptions& o) { o.hole_fraction = 0.9; },
+      [](GrabCutRefineOptions& o) { o.band = 0.5; },
+      [](GrabCutRefineOptions& o) { o.band_iterations = 0; },
+      [](GrabCutRefineOptions& o) { o.band_start_step = 0; },
+      [](GrabCutRefineOptions& o) { o.start_step = 0; }};
+  for (std::size_t i = 0; i < bad.size(); ++i) {
+    GrabCutRefineOptions o;
+    bad[i](o);
+    EXPECT_TRUE(o.validate()) << "setter " << i;
+  }
   ExtractOptions e;
   EXPECT_FALSE(e.validate());
   e.choice_start_step = 0;
