@@ -12,6 +12,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev
   libgif-dev libimagequant-dev libwebp-dev libpng-dev libjpeg-dev zlib1g-dev
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
+  libdlib-dev libdlib-data  # faces: HOG detector and the 68-point shape predictor
   libgtest-dev libgmock-dev libbenchmark-dev
   imagemagick time
   clang libclang-rt-14-dev llvm  # sanitizer and fuzz builds: clang, libFuzzer + ASan/UBSan runtimes, llvm-symbolizer
