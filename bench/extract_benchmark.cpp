@@ -119,11 +119,11 @@ void BM_BandRefine(benchmark::State& state) {
     state.SkipWithError("../shared/data/masks not found");
     return;
   }
-  charanim::GrabCutRefineOptions o;
-  o.band_start_step = static_cast<int>(state.range(1));  // 1: cv::grabCut's start, like for like
+  const charanim::GrabCutRefineOptions o;
+  const int start_step = static_cast<int>(state.range(1));  // 1: cv::grabCut's start, like for like
   for (auto _ : state) {
     charanim::SeededRng rng(1);
-    cv::Mat m = charanim::band_refine(c.pic->image.bgr, c.coarse, o);
+    cv::Mat m = charanim::band_refine(c.pic->image.bgr, c.coarse, o, start_step);
     benchmark::DoNotOptimize(m.data);
   }
   state.SetLabel(c.pic->name);
@@ -153,7 +153,7 @@ void BM_GrabCutOnBandBox(benchmark::State& state) {
     cv::Mat out(bgr.size(), CV_8U, cv::Scalar(0));  // and the same pieces and holes rules
     out(roi).setTo(255, (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD));
     out = charanim::without_small_holes(
-        charanim::character_pieces(out, o.piece_fraction, o.piece_gap), o.hole_fraction);
+        charanim::character_pieces(out), o.hole_fraction);
     benchmark::DoNotOptimize(out.data);
   }
   state.SetLabel(c.pic->name);
@@ -291,7 +291,7 @@ void BM_ExtractOneMegapixel(benchmark::State& state) {
 
 BENCHMARK(BM_Extract)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_GrabCutBox5)->DenseRange(0, 5)->Unit(benchmark::kMillisecond)->UseRealTime();
-// Second argument: band_start_step (1, cv::grabCut's start as BM_GrabCutOnBandBox's; 4, the
+// Second argument: band_refine's start_step (1, cv::grabCut's start as BM_GrabCutOnBandBox's; 4, the
 // default).
 BENCHMARK(BM_BandRefine)
     ->ArgsProduct({benchmark::CreateDenseRange(0, 5, 1), {1, 4}})

@@ -125,7 +125,6 @@ int run_extract(ExtractCli& cli) {
         {"box_from", s.box_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.box_from)},
         {"box_candidates", s.box_candidates},
         {"candidates", candidates},
-        {"final_pass_ahead", s.final_pass_ahead},
         {"area", cv::countNonZero(matte.alpha >= 128)},
         {"phases", s.phases},
         {"regions", s.regions},

@@ -1,5 +1,5 @@
 // band_refine: GrabCut's energy solved again at full size on a band around the boundary of a matte
-// found at a smaller size (the coarse-to-fine scheme of issue 3, step 4).
+// found at a smaller size (the coarse-to-fine scheme's last step).
 //
 // The energy is GrabCut's (grabcut_solve.cpp: eq. 8–9 and 11 of Rother, Kolmogorov & Blake
 // 2004). What cv::grabCut cannot do is solve it on a band: its graph holds a node for every pixel
@@ -11,19 +11,12 @@
 // energy with the fixed labels substituted.
 //
 // The colour models are fitted as cv::grabCut fits them from a mask, on the same pixels — the
-// band's bounding box, which is what cv::grabCut was given here before: k-means (KMEANS_PP,
-// 10 iterations) per label, the background's first, then per iteration one hard assignment of
-// each pixel to its likeliest component and a refit; β is that box's too. One departure: the
-// k-means runs on every band_start_step-th pixel of each label (4 by default; grabcut_refine.hpp
-// has the measurements), and the assignment and refit on all of them. With band_start_step 1 the
-// matte is the one cv::grabCut on the box gives (up to a choice among equal minimum cuts, which
-// flat colours can make: grabcut_solve.cpp), at the cost of a max-flow over the band instead of
-// the box. Measured
-// and left out: the colour models and β of the whole picture, on a grid of 20,000 samples, raise
-// mean IoU on masks/ (single-subject) / composites/ from 0.764 (0.812) / 0.836 to 0.767 (0.816) /
-// 0.839, but move two-pose EPE (issue 6's guard, at most 2.5 px) from 2.22 to 2.65 px: the blue
-// girl's pair goes 5.8 → 8.7 px on hard mattes that differ in 18 pixels, a sensitivity of the
-// correspondence stage, not of the mattes.
+// band's bounding box: k-means (KMEANS_PP, 10 iterations) per label, the background's first, then
+// per iteration one hard assignment of each pixel to its likeliest component and a refit; β is
+// that box's too. One departure: the k-means runs on every start_step-th pixel of each label, and
+// the assignment and refit on all of them. With start_step 1 the matte is the one cv::grabCut on
+// the box gives (up to a choice among equal minimum cuts, which flat colours can make:
+// grabcut_solve.cpp), at the cost of a max-flow over the band instead of the box.
 
 #include <algorithm>
 #include <cmath>
@@ -38,7 +31,8 @@
 
 namespace charanim {
 
-cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefineOptions& o) {
+cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefineOptions& o,
+                    int start_step) {
   ensure_valid(o);
   CHARANIM_ASSERT(bgr.type() == CV_8UC3 && hard.type() == CV_8UC1 && hard.size() == bgr.size());
   const int b = static_cast<int>(std::lround(o.band * std::max(bgr.cols, bgr.rows)));
@@ -58,7 +52,7 @@ cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefine
   labels.setTo(cv::GC_PR_BGD, band & ~hard(roi));
   labels.setTo(cv::GC_PR_FGD, band & hard(roi));
   try {
-    grabcut_solve(bgr(roi), labels, o.band_iterations, nullptr, o.band_start_step);
+    grabcut_solve(bgr(roi), labels, o.band_iterations, nullptr, start_step);
   } catch (const Error&) {
     return hard;  // a label with no pixel in the box: nothing to learn, the matte stays
   }
@@ -66,7 +60,7 @@ cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefine
   out(roi).setTo(0);
   out(roi).setTo(255, (labels == cv::GC_FGD) | (labels == cv::GC_PR_FGD));
   if (cv::countNonZero(out) == 0) return hard;
-  return without_small_holes(character_pieces(out, o.piece_fraction, o.piece_gap), o.hole_fraction);
+  return without_small_holes(character_pieces(out), o.hole_fraction);
 }
 
 }  // namespace charanim

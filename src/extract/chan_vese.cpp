@@ -14,14 +14,15 @@ std::optional<std::string> ChanVeseOptions::validate() const {
                         check_range("chan_vese.nu", nu, -100.0, 100.0),
                         check_range("chan_vese.lambda1", lambda1, 0.0, 1000.0),
                         check_range("chan_vese.lambda2", lambda2, 0.0, 1000.0),
-                        check_range("chan_vese.dt", dt, 1e-6, 100.0),
-                        check_range("chan_vese.epsilon", epsilon, 1e-3, 100.0),
                         check_range("chan_vese.tolerance", tolerance, 0.0, 1.0),
-                        check_range("chan_vese.max_iterations", max_iterations, 1, 100000),
-                        check_range("chan_vese.init_period", init_period, 2.0, 1000.0)});
+                        check_range("chan_vese.max_iterations", max_iterations, 1, 100000)});
 }
 
 namespace {
+
+constexpr double kTimeStep = 0.5;     // the largest move of φ per step (halved when F would rise)
+constexpr double kEpsilon = 1.0;      // ε of H_ε and δ_ε: Chan & Vese's own choice
+constexpr double kInitPeriod = 10.0;  // period, in pixels, of the checkerboard initial φ (Chan & Vese's start)
 
 constexpr double kPi = std::numbers::pi;
 constexpr float kEta = 1e-8f;  // regularises |∇φ| where φ is flat
@@ -70,7 +71,7 @@ struct Measure {
 };
 
 Measure measure(const Problem& p, const cv::Mat& phi, const ChanVeseOptions& o) {
-  const float eps = static_cast<float>(o.epsilon);
+  const float eps = static_cast<float>(kEpsilon);
   double s1[3] = {0, 0, 0}, s2[3] = {0, 0, 0}, w1 = 0, w2 = 0, q1 = 0, q2 = 0, length = 0;
   for (int y = 0; y < p.rows; ++y) {
     const float* f = phi.ptr<float>(y);
@@ -123,7 +124,7 @@ Measure measure(const Problem& p, const cv::Mat& phi, const ChanVeseOptions& o) 
 // The force of CV Eq. 9' (without dt) at every pixel.
 void flow(const Problem& p, const cv::Mat& phi, const ChanVeseOptions& o, const cv::Vec3f& c1,
           const cv::Vec3f& c2, cv::Mat& force) {
-  const float eps = static_cast<float>(o.epsilon);
+  const float eps = static_cast<float>(kEpsilon);
   const float mu = static_cast<float>(o.mu), nu = static_cast<float>(o.nu);
   const float l1 = static_cast<float>(o.lambda1), l2 = static_cast<float>(o.lambda2);
   force.create(phi.size(), CV_32F);
@@ -176,14 +177,14 @@ cv::Mat chan_vese_two_phase(const cv::Mat& data, const cv::Mat& domain, const cv
                             const ChanVeseOptions& options, ChanVeseSummary* summary) {
   ensure_valid(options);
   const Problem p = make_problem(data, domain);
-  cv::Mat phi = initial_phi.empty() ? checkerboard(data.size(), options.init_period) : initial_phi.clone();
+  cv::Mat phi = initial_phi.empty() ? checkerboard(data.size(), kInitPeriod) : initial_phi.clone();
   CHARANIM_ASSERT(phi.type() == CV_32F && phi.size() == data.size());
   ChanVeseSummary s;
   const Measure m0 = measure(p, phi, options);
   cv::Vec3f c1 = m0.c1, c2 = m0.c2;
   double e = m0.energy;
   s.energies.push_back(e);
-  double dt = options.dt;
+  double dt = kTimeStep;
   cv::Mat force, trial;
   const double n = std::max(1, cv::countNonZero(p.domain));
   s.message = "max_iterations reached";
@@ -222,7 +223,7 @@ cv::Mat chan_vese_two_phase(const cv::Mat& data, const cv::Mat& domain, const cv
     e = e_trial;
     s.energies.push_back(e);
     s.iterations = it + 1;
-    dt = std::min(options.dt, dt * 1.5);  // let the step grow back after a halving
+    dt = std::min(kTimeStep, dt * 1.5);  // let the step grow back after a halving
     if (it > 4 && changed < options.tolerance) {
       s.converged = true;
       s.message = "converged";

@@ -13,19 +13,19 @@
 namespace charanim {
 
 std::optional<std::string> EdgeProposalOptions::validate() const {
-  if (auto p = first_problem({check_range("proposals.count", count, 0, 20),
-                              check_range("proposals.size", size, 32, 1024),
-                              check_range("proposals.step", step, 0.3, 0.95),
-                              check_range("proposals.min_share", min_share, 0.0, 1.0),
-                              check_range("proposals.max_share", max_share, 0.0, 1.0),
-                              check_range("proposals.edge_gain", edge_gain, 0.1, 100.0),
-                              check_range("proposals.padding", padding, 0.0, 0.5),
-                              check_range("proposals.margin", margin, 0.0, 10.0),
-                              check_range("proposals.max_overlap", max_overlap, 0.0, 1.0)}))
-    return p;
-  if (min_share > max_share) return std::string("proposals.min_share must not exceed proposals.max_share");
-  return std::nullopt;
+  return check_range("proposals.count", count, 0, 20);
 }
+
+namespace {
+
+constexpr int kSize = 100;            // long side of the copy they are found on: Edge Boxes' time grows fast
+constexpr double kStep = 0.65;        // Edge Boxes' sliding-window step α (its default)
+constexpr double kMinShare = 0.05;    // a box under this share of the picture is no character
+constexpr double kMaxShare = 0.5;     // nor one over this share (the centred boxes cover that)
+constexpr double kEdgeGain = 2.0;     // edges above half the strongest count as full edges
+constexpr double kMaxOverlap = 0.5;   // a box overlapping a kept one more (IoU) is the same guess
+
+}  // namespace
 
 cv::Mat proposal_edges(const cv::Mat& bgr, double gain, cv::Mat* orientation) {
   CHARANIM_ASSERT(bgr.type() == CV_8UC3 && !bgr.empty());
@@ -86,8 +86,8 @@ std::vector<cv::Rect> edge_box_proposals(const cv::Mat& bgr, const EdgeProposalO
   ensure_valid(o);
   std::vector<cv::Rect> kept;
   if (o.count == 0) return kept;
-  // Edge Boxes' time grows faster than the pixel count: it runs on a copy at `size`.
-  const double scale = std::min(1.0, static_cast<double>(o.size) / std::max(bgr.cols, bgr.rows));
+  // Edge Boxes' time grows faster than the pixel count: it runs on a copy at kSize.
+  const double scale = std::min(1.0, static_cast<double>(kSize) / std::max(bgr.cols, bgr.rows));
   cv::Mat small = bgr;
   if (scale < 1.0)
     cv::resize(bgr, small,
@@ -95,12 +95,12 @@ std::vector<cv::Rect> edge_box_proposals(const cv::Mat& bgr, const EdgeProposalO
                         std::max(1, static_cast<int>(std::lround(bgr.rows * scale)))),
                0, 0, cv::INTER_AREA);
   cv::Mat orientation;
-  const cv::Mat edges = proposal_edges(small, o.edge_gain, &orientation);
+  const cv::Mat edges = proposal_edges(small, kEdgeGain, &orientation);
   if (cv::countNonZero(edges) == 0) return kept;
   cv::Ptr<cv::ximgproc::EdgeBoxes> boxes_of = cv::ximgproc::createEdgeBoxes();
-  boxes_of->setAlpha(static_cast<float>(o.step));
+  boxes_of->setAlpha(static_cast<float>(kStep));
   boxes_of->setMaxBoxes(30);  // ranked, after Edge Boxes' own non-maximum suppression
-  boxes_of->setMinBoxArea(static_cast<float>(std::max(1.0, o.min_share * small.total())));
+  boxes_of->setMinBoxArea(static_cast<float>(std::max(1.0, kMinShare * small.total())));
   std::vector<cv::Rect> found;
   boxes_of->getBoundingBoxes(edges, orientation, found);
   const double back_x = static_cast<double>(bgr.cols) / small.cols;
@@ -108,7 +108,7 @@ std::vector<cv::Rect> edge_box_proposals(const cv::Mat& bgr, const EdgeProposalO
   for (const cv::Rect& f : found) {
     const int sides = (f.x <= 1) + (f.y <= 1) + (f.x + f.width >= small.cols - 1) +
                       (f.y + f.height >= small.rows - 1);
-    if (f.area() < o.min_share * small.total() || f.area() > o.max_share * small.total() || sides > 1)
+    if (f.area() < kMinShare * small.total() || f.area() > kMaxShare * small.total() || sides > 1)
       continue;
     // In `bgr`'s pixels, a side on the frame stays on it.
     const int x0 = static_cast<int>(std::floor(f.x * back_x));
@@ -122,7 +122,7 @@ std::vector<cv::Rect> edge_box_proposals(const cv::Mat& bgr, const EdgeProposalO
     const cv::Rect b = cv::Rect(x0, y0, x1 - x0, y1 - y0) & cv::Rect(0, 0, bgr.cols, bgr.rows);
     // Boxes that overlap a kept one much are the same guess: the next distinct one is tried.
     const bool same = std::any_of(kept.begin(), kept.end(), [&](const cv::Rect& k) {
-      return (k & b).area() > o.max_overlap * (k | b).area();
+      return (k & b).area() > kMaxOverlap * (k | b).area();
     });
     if (same) continue;
     kept.push_back(b);

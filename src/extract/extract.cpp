@@ -1,14 +1,12 @@
 #include "charanim/extract/extract.hpp"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
 #include <climits>
 #include <cmath>
-#include <condition_variable>
 #include <exception>
+#include <functional>
 #include <limits>
-#include <mutex>
 #include <optional>
 #include <sstream>
 #include <utility>
@@ -29,10 +27,7 @@ std::optional<std::string> ExtractOptions::validate() const {
   if (auto p = first_problem({check_range("working_size", working_size, 64, 4096),
                               check_range("region_size", region_size, 32, 2048),
                               check_range("split_depth", split_depth, 1, 4),
-                              check_range("box_padding", box_padding, 0.0, 0.5),
                               check_range("choice_size", choice_size, 32, 1024),
-                              check_range("choice_start_step", choice_start_step, 1, 64),
-                              check_range("uniform_stddev", uniform_stddev, 0.0, 128.0),
                               chan_vese.validate(), regions.validate(), grabcut.validate(),
                               soft.validate(), proposals.validate()}))
     return p;
@@ -65,6 +60,14 @@ cv::Rect parse_rect(const std::string& text) {
 }
 
 namespace {
+
+constexpr double kBoxPadding = 0.03;  // padding of a character box, share of the long side
+constexpr int kChoiceStartStep = 1;   // the quick passes' k-means on every pixel: the box choice hangs on them
+constexpr double kBlankStddev = 2.0;  // a picture whose colours vary less than this (0–255) is blank
+constexpr double kProposalPadding = 0.10;  // a proposal is padded by this share of the long side
+// A proposal counts this much less than its box_score: a box around a part of the character (a
+// coat without the head) can score about as well as the box around all of it.
+constexpr double kProposalMargin = 0.015;
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) {
@@ -176,10 +179,8 @@ double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
       }
     }
   }
-  // A speck is not a character (and its few colours would overlap nothing). Measured on
-  // masks/ and composites/ with the stricter regions' box among the candidates: a minimum of 1 %
-  // lets a patch of one colour (a shirt, a cushion) win; 3 % and 8 % are each worse than 5 % on
-  // masks/.
+  // A speck is not a character (and its few colours would overlap nothing); at a smaller
+  // minimum a patch of one colour (a shirt, a cushion) can win.
   if (n_in < kMinCharacterShare * W * H || n_out == 0)
     return -std::numeric_limits<double>::infinity();
   double overlap = 0, left_out = 0;
@@ -194,10 +195,8 @@ double box_score(const cv::Mat& bgr, const cv::Mat& fg, const cv::Rect& box) {
   constexpr double kBottomFrameWeight = 0.5;
   // A matte that runs along a side of its box may have been cut by it, or may only meet it where
   // the box is tight (the box open at the bottom meets a bust's shoulders on its sides): three
-  // quarters weight. Mean IoU on masks/ (its single-subject pictures) and composites/, and
-  // twopose/'s mean EPE (issue 6's guard, at most 2.5 px): weight 1: 0.741 (0.785) / 0.794,
-  // 2.230 px; 0.75: 0.755 (0.801) / 0.794, 2.347 px; 0.5: 0.756 (0.802) / 0.809, 2.592 px
-  // (the happy boy's dark shirt, along the inner box's bottom side, is left out).
+  // quarters weight, between leaving such mattes out (1) and keeping a box that cut a dark shirt
+  // off (0.5).
   constexpr double kBoxCutWeight = 0.75;
   double frame = 0;
   for (int x = 0; x < W; ++x)
@@ -232,19 +231,19 @@ cv::Rect centred_box(cv::Size size, double margin, bool open_bottom = false) {
   return cv::Rect(mx, my, size.width - 2 * mx, size.height - (open_bottom ? 1 : 2) * my);
 }
 
-// GrabCut's first pass alone (from the box, `iterations`) on a small copy; empty when it keeps
-// nothing.
-cv::Mat quick_grabcut(const cv::Mat& bgr, const cv::Rect& box, int iterations, int start_step,
-                      std::uint64_t seed, const GrabCutPairs* pairs = nullptr) {
+// GrabCut's first pass alone (from the box, `iterations`) on a small copy, its k-means started on
+// every pixel; empty when it keeps nothing.
+cv::Mat quick_grabcut(const cv::Mat& bgr, const cv::Rect& box, int iterations, std::uint64_t seed,
+                      const GrabCutPairs* pairs = nullptr) {
   SeededRng rng(seed);  // each call from the same seed: results do not depend on call order
   GrabCutInput quick;
   quick.bgr = bgr;
   quick.box = box;
   quick.pairs = pairs;
+  quick.start_step = kChoiceStartStep;
+  quick.first_pass_only = true;
   GrabCutRefineOptions o;
   o.rect_iterations = iterations;
-  o.start_step = start_step;
-  o.constrain = false;
   o.hole_fraction = 0;  // the box choice scores GrabCut's own result; the final pass fills holes
   try {
     return grabcut_refine(quick, o);
@@ -261,35 +260,316 @@ struct Candidate {
 };
 
 Candidate try_box(const cv::Mat& bgr, const GrabCutPairs& pairs, const cv::Rect& box,
-                  int iterations, int start_step, std::uint64_t seed) {
+                  int iterations, std::uint64_t seed) {
   Candidate c;
   c.box = box & cv::Rect(0, 0, bgr.cols, bgr.rows);
   if (c.box.width < 4 || c.box.height < 4) return c;
-  c.fg = quick_grabcut(bgr, c.box, iterations, start_step, seed,
-                       &pairs);  // same seed for all: order-independent
+  c.fg = quick_grabcut(bgr, c.box, iterations, seed, &pairs);  // same seed for all: order-independent
   if (!c.fg.empty()) c.score = box_score(bgr, c.fg, c.box);
   return c;
 }
 
-// Runs `a` and `b` side by side on two threads (cv::parallel_for_); the first exception thrown
-// by either is rethrown here once both are done.
-template <class A, class B> void side_by_side(A&& a, B&& b) {
-  std::exception_ptr failure[2];
+// Runs the jobs side by side on OpenCV's thread pool (cv::parallel_for_, one stripe each; a single
+// thread runs them in order) and rethrows the first failure once all are done. Each job writes
+// only its own results, so they do not depend on the number of threads.
+void run_side_by_side(const std::vector<std::function<void()>>& jobs) {
+  std::vector<std::exception_ptr> failure(jobs.size());
   cv::parallel_for_(
-      cv::Range(0, 2),
+      cv::Range(0, static_cast<int>(jobs.size())),
       [&](const cv::Range& range) {
         for (int i = range.start; i < range.end; ++i) {
           try {
-            if (i == 0) a();
-            else b();
+            jobs[static_cast<std::size_t>(i)]();
           } catch (...) {
-            failure[i] = std::current_exception();
+            failure[static_cast<std::size_t>(i)] = std::current_exception();
           }
         }
       },
-      2);
+      static_cast<double>(jobs.size()));
   for (const std::exception_ptr& f : failure)
     if (f) std::rethrow_exception(f);
+}
+
+// The picture at the sizes the stage works at, and the scales from full size (≤ 1).
+struct Sizes {
+  cv::Size full;
+  double rs = 1, cs = 1, ws = 1;  // region_size, choice_size, working_size
+  cv::Mat small;                  // at region_size: Chan–Vese and the regions
+  cv::Mat quick;                  // at choice_size: the quick passes (empty with a --mask)
+  cv::Mat working;                // at working_size: the final GrabCut
+  int qpad = 1, pad = 2;          // the box padding at choice and at working size
+};
+
+Sizes picture_sizes(const Image& image, const ExtractOptions& o) {
+  Sizes z;
+  z.full = image.size();
+  const int long_side = std::max(z.full.width, z.full.height);
+  auto scale = [&](int size) { return std::min(1.0, static_cast<double>(size) / long_side); };
+  z.rs = scale(o.region_size);
+  z.cs = scale(o.choice_size);
+  z.ws = scale(o.working_size);
+  z.small = resized(image.bgr, z.rs);
+  // The quick passes: for the box choice, or for the first pass on its own (not with a --mask,
+  // which needs neither).
+  if (o.hint_mask.empty()) z.quick = resized(image.bgr, z.cs);
+  z.working = resized(image.bgr, z.ws);
+  const cv::Size q = z.quick.size(), w = z.working.size();
+  z.qpad = std::max(1, static_cast<int>(std::lround(kBoxPadding * std::max(q.width, q.height))));
+  z.pad = std::max(2, static_cast<int>(std::lround(kBoxPadding * std::max(w.width, w.height))));
+  return z;
+}
+
+// The Chan–Vese phases that hold at least one pixel (a phase too small or too plain to split
+// leaves its other half empty).
+int phases_used(const cv::Mat& phases) {
+  double hi = 0;
+  cv::minMaxLoc(phases, nullptr, &hi);
+  std::vector<bool> seen(static_cast<std::size_t>(hi) + 1, false);
+  for (int y = 0; y < phases.rows; ++y) {
+    const int* p = phases.ptr<int>(y);
+    for (int x = 0; x < phases.cols; ++x) seen[static_cast<std::size_t>(p[x])] = true;
+  }
+  return static_cast<int>(std::count(seen.begin(), seen.end(), true));
+}
+
+// 1–2. Chan–Vese regions at region_size and the character among them.
+struct FoundRegions {
+  CharacterRegions regions;
+  int phases = 0;  // Chan–Vese phases used
+};
+
+FoundRegions find_regions(const cv::Mat& small, const ExtractOptions& o) {
+  FoundRegions found;
+  const cv::Mat phases = chan_vese_phases(chan_vese_data(small), o.chan_vese, o.split_depth);
+  found.phases = phases_used(phases);
+  found.regions = find_character_regions(small, phases, o.regions);
+  return found;
+}
+
+// The candidate boxes, in the order that breaks ties of box_score.
+enum : std::size_t {
+  kCentred,        // 3 % in from the frame
+  kInner,          // 15 % in from the frame
+  kStrictRegions,  // the stricter regions' box
+  kOpenBottom,     // 3 % in from the frame, its bottom side the frame's
+  kFirstProposal   // the edge-box proposals, best first
+};
+
+// Which kind of box candidate `i` is, as the report names it.
+std::string kind_of(std::size_t i) {
+  if (i >= kFirstProposal) return "edge-box";
+  return i == kStrictRegions ? "strict-regions" : i == kOpenBottom ? "open-bottom" : "centred";
+}
+
+// The best candidate by box_score, a proposal's less kProposalMargin, the earlier one on ties.
+std::size_t best_candidate(const std::vector<Candidate>& candidates) {
+  auto rank = [&](std::size_t i) {
+    return candidates[i].score - (i >= kFirstProposal ? kProposalMargin : 0.0);
+  };
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < candidates.size(); ++i)
+    if (rank(i) > rank(best)) best = i;
+  return best;
+}
+
+using BoxJob = std::pair<std::size_t, cv::Rect>;  // candidate index, box at choice_size
+
+// The boxes of the frame, tried while the regions are found.
+std::vector<BoxJob> frame_boxes(cv::Size q) {
+  return {{kCentred, centred_box(q, 0.03)},
+          {kOpenBottom, centred_box(q, 0.03, true)},
+          {kInner, centred_box(q, 0.15)}};
+}
+
+// The boxes known once the regions are: the stricter regions' and the edge-box proposals'.
+std::vector<BoxJob> region_boxes(const CharacterRegions& regions,
+                                 const std::vector<cv::Rect>& proposals, const Sizes& z) {
+  const cv::Size q = z.quick.size();
+  std::vector<BoxJob> boxes;
+  if (regions.strict_box.area() > 0)
+    boxes.emplace_back(kStrictRegions,
+                       padded(scale_rect(regions.strict_box, z.cs / z.rs, q), z.qpad, q));
+  const int ppad = static_cast<int>(std::lround(kProposalPadding * std::max(q.width, q.height)));
+  for (std::size_t i = 0; i < proposals.size(); ++i)
+    boxes.emplace_back(kFirstProposal + i, padded(proposals[i], ppad, q));
+  return boxes;
+}
+
+// Jobs that score `boxes` into `candidates`.
+void add_box_jobs(const std::vector<BoxJob>& boxes, const cv::Mat& quick,
+                  const GrabCutPairs& pairs, const ExtractOptions& o,
+                  std::vector<Candidate>& candidates, std::vector<std::function<void()>>& jobs) {
+  for (const BoxJob& b : boxes)
+    jobs.emplace_back([&quick, &pairs, &o, &candidates, b] {
+      candidates[b.first] = try_box(quick, pairs, b.second, o.grabcut.rect_iterations, o.seed);
+    });
+}
+
+// Steps 1–2 with the box choice beside them: the regions (and the proposals) on one thread, the
+// frame's boxes on the others; then the boxes the regions give. `candidates` stays empty when no
+// box choice runs.
+FoundRegions regions_and_boxes(const Sizes& z, const ExtractOptions& o, bool choosing,
+                               std::vector<Candidate>& candidates) {
+  const std::optional<GrabCutPairs> pairs =  // shared by all the quick passes
+      choosing ? std::optional<GrabCutPairs>(std::in_place, z.quick) : std::nullopt;
+  if (choosing) candidates.resize(kFirstProposal + static_cast<std::size_t>(o.proposals.count));
+  FoundRegions found;
+  std::vector<cv::Rect> proposals;
+  std::vector<std::function<void()>> jobs{[&] {
+    SeededRng rng(o.seed);  // this job's thread: k-means of the region choice
+    found = find_regions(z.small, o);
+    if (choosing && found.regions.box.area() > 0)
+      proposals = edge_box_proposals(z.quick, o.proposals);
+  }};
+  if (choosing) add_box_jobs(frame_boxes(z.quick.size()), z.quick, *pairs, o, candidates, jobs);
+  run_side_by_side(jobs);
+  if (choosing && found.regions.box.area() > 0) {
+    jobs.clear();
+    add_box_jobs(region_boxes(found.regions, proposals, z), z.quick, *pairs, o, candidates, jobs);
+    run_side_by_side(jobs);
+  }
+  return found;
+}
+
+// GrabCut from the regions' box and seeds, first pass included: with no box choice, or when no
+// box gave a matte worth scoring.
+GrabCutInput regions_input(const CharacterRegions& regions, const Sizes& z) {
+  const cv::Size w = z.working.size();
+  GrabCutInput in;
+  in.bgr = z.working;
+  in.box = padded(scale_rect(regions.box, z.ws / z.rs, w), z.pad, w);
+  in.sure_fg = nearest(regions.character, w);
+  return in;
+}
+
+// The constrained pass's input when candidate `best` has won the box choice.
+GrabCutInput chosen_input(const std::vector<Candidate>& candidates, std::size_t best,
+                          const CharacterRegions& regions, const Sizes& z) {
+  const Candidate& chosen = candidates[best];
+  if (!std::isfinite(chosen.score)) return regions_input(regions, z);
+  const cv::Size w = z.working.size();
+  GrabCutInput in;
+  in.bgr = z.working;
+  // The quick GrabCut's character starts the constrained pass; the regions chosen as the
+  // character are definite only inside it.
+  in.coarse_fg = chosen.fg;
+  in.box = padded(scale_rect(chosen.box, z.ws / z.cs, w), z.pad, w);
+  // The stricter regions' box may leave out a part of the character that the looser one
+  // holds; GrabCut may take it back inside the looser box.
+  if (best == kStrictRegions) in.box |= padded(scale_rect(regions.box, z.ws / z.rs, w), z.pad, w);
+  in.sure_fg = nearest(chosen.fg, w) & nearest(regions.character, w);
+  return in;
+}
+
+// The winner of the box choice in `summary` (box_from and the candidates tried).
+void report_choice(const std::vector<Candidate>& candidates, std::size_t won, const Sizes& z,
+                   ExtractSummary& summary) {
+  summary.box_from = std::isfinite(candidates[won].score) ? kind_of(won) : "regions";
+  for (std::size_t i = 0; i < candidates.size(); ++i)
+    if (candidates[i].box.area() > 0)
+      summary.candidates.push_back(
+          {kind_of(i), scale_rect(candidates[i].box, 1.0 / z.cs, z.full), candidates[i].score});
+  summary.box_candidates = static_cast<int>(summary.candidates.size());
+}
+
+// Step 3's input: from the user's rectangle or mask, the box choice's winner, or the regions.
+GrabCutInput grabcut_input(const ExtractOptions& o, const CharacterRegions& regions,
+                           const std::vector<Candidate>& candidates, const Sizes& z,
+                           Matte& matte) {
+  const cv::Size w = z.working.size();
+  GrabCutInput gc;
+  gc.bgr = z.working;
+  if (o.hint_rect) {
+    gc.box = scale_rect(*o.hint_rect & cv::Rect(cv::Point(), z.full), z.ws, w);
+    cv::Mat inside(w, CV_8U, cv::Scalar(0));
+    inside(gc.box).setTo(255);
+    gc.sure_fg = nearest(regions.character, w) & inside;
+    matte.source = "user-rect";
+  } else if (!o.hint_mask.empty()) {
+    const cv::Mat user = nearest(o.hint_mask >= 128, w);
+    gc.box = padded(bounding_box(user), z.pad, w);
+    gc.sure_fg = user;
+    gc.sure_bg = ~user;
+    matte.source = "user-mask";
+    return gc;
+  } else {
+    if (regions.box.area() == 0) {
+      throw Error(ErrorCode::nothing_to_animate,
+                  "no character found: nothing in the picture stands out from its border");
+    }
+    matte.source = "level-set-grabcut";
+    if (!candidates.empty()) {
+      const std::size_t won = best_candidate(candidates);
+      report_choice(candidates, won, z, matte.summary);
+      return chosen_input(candidates, won, regions, z);
+    }
+    gc = regions_input(regions, z);
+  }
+  // No box choice ran: the first pass runs on its own at choice_size.
+  gc.coarse_fg = quick_grabcut(z.quick, scale_rect(gc.box, z.cs / z.ws, z.quick.size()),
+                               o.grabcut.rect_iterations, o.seed);
+  return gc;
+}
+
+// Refuses a picture or hint the stage cannot work with (see extract_character).
+void check_picture(const Image& image, const ExtractOptions& o) {
+  if (image.width() < 8 || image.height() < 8) {
+    throw Error(ErrorCode::nothing_to_animate, "the picture is too small to hold a character");
+  }
+  const cv::Size full = image.size();
+  if (o.hint_rect && (*o.hint_rect & cv::Rect(cv::Point(), full)).area() == 0) {
+    throw Error(ErrorCode::input, "the rectangle lies outside the picture");
+  }
+  if (!o.hint_mask.empty()) {
+    if (o.hint_mask.size() != full) {
+      std::ostringstream s;
+      s << "the mask is " << o.hint_mask.cols << "x" << o.hint_mask.rows << " but the picture is "
+        << full.width << "x" << full.height;
+      throw Error(ErrorCode::input, s.str());
+    }
+    if (cv::countNonZero(o.hint_mask >= 128) == 0) {
+      throw Error(ErrorCode::input, "the mask marks no pixel as the character (white = character)");
+    }
+  }
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(image.bgr, mean, stddev);
+  if (std::max({stddev[0], stddev[1], stddev[2]}) < kBlankStddev) {
+    throw Error(ErrorCode::nothing_to_animate,
+                "no character found: the picture is blank (one uniform colour)");
+  }
+}
+
+// The alpha-channel shortcut: the input's own alpha is the matte.
+Matte matte_from_alpha(const Image& image) {
+  if (is_constant(image.alpha, 0)) {
+    throw Error(ErrorCode::nothing_to_animate, "the picture is fully transparent");
+  }
+  Matte m = from_alpha(image);
+  if (m.box.area() == 0) {
+    throw Error(ErrorCode::nothing_to_animate, "no pixel of the picture is half opaque");
+  }
+  return m;
+}
+
+// 3. GrabCut at working_size, from the seeded generator (the jobs before may have used this
+// thread's).
+cv::Mat working_size_grabcut(const GrabCutInput& gc, const ExtractOptions& o) {
+  SeededRng rng(o.seed);
+  return grabcut_refine(gc, o.grabcut);
+}
+
+// 4. Full size: upsample, solve the band around the boundary again (band_refine), snap to the
+// picture's edges and soften the boundary.
+void full_size_matte(const Image& image, const cv::Mat& hard_small, const CharacterRegions& regions,
+                     const Sizes& z, const ExtractOptions& o, Matte& matte) {
+  const cv::Mat hard = z.working.size() == z.full
+                           ? hard_small
+                           : band_refine(image.bgr, resize_mask(hard_small, z.full), o.grabcut);
+  matte.alpha = soft_alpha(hard, image.bgr, 1.0 / z.ws, o.soft);
+  matte.box = bounding_box(matte.alpha);
+  if (matte.box.area() == 0) throw Error(ErrorCode::nothing_to_animate, "no character found");
+  matte.regions = nearest(regions.components, z.full);
+  matte.regions.setTo(0, matte.alpha < 128);
 }
 
 }  // namespace
@@ -299,333 +579,33 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   CHARANIM_ASSERT(!image.bgr.empty());
   const auto t0 = Clock::now();
   if (image.has_alpha() && !is_constant(image.alpha, 255)) {
-    if (is_constant(image.alpha, 0)) {
-      throw Error(ErrorCode::nothing_to_animate, "the picture is fully transparent");
-    }
-    Matte m = from_alpha(image);
-    if (m.box.area() == 0) {
-      throw Error(ErrorCode::nothing_to_animate, "no pixel of the picture is half opaque");
-    }
+    Matte m = matte_from_alpha(image);
     m.summary.total_ms = ms_since(t0);
     return m;
   }
-  if (image.width() < 8 || image.height() < 8) {
-    throw Error(ErrorCode::nothing_to_animate, "the picture is too small to hold a character");
-  }
-  const cv::Size full = image.size();
-  const cv::Rect frame(0, 0, full.width, full.height);
-  if (options.hint_rect && (*options.hint_rect & frame).area() == 0) {
-    throw Error(ErrorCode::input, "the rectangle lies outside the picture");
-  }
-  if (!options.hint_mask.empty()) {
-    if (options.hint_mask.size() != full) {
-      std::ostringstream s;
-      s << "the mask is " << options.hint_mask.cols << "x" << options.hint_mask.rows
-        << " but the picture is " << full.width << "x" << full.height;
-      throw Error(ErrorCode::input, s.str());
-    }
-    if (cv::countNonZero(options.hint_mask >= 128) == 0) {
-      throw Error(ErrorCode::input, "the mask marks no pixel as the character (white = character)");
-    }
-  }
-  {
-    cv::Scalar mean, stddev;
-    cv::meanStdDev(image.bgr, mean, stddev);
-    if (std::max({stddev[0], stddev[1], stddev[2]}) < options.uniform_stddev) {
-      throw Error(ErrorCode::nothing_to_animate,
-                  "no character found: the picture is blank (one uniform colour)");
-    }
-  }
-
+  check_picture(image, options);
   SeededRng rng(options.seed);
   Matte matte;
   ExtractSummary& summary = matte.summary;
-  const int long_side = std::max(full.width, full.height);
-
-  // 1–2. Chan–Vese regions and the character among them, at region_size. With no hint, the
-  // boxes GrabCut may start from are tried at choice_size at the same time: the three centred
-  // boxes on one thread while the other finds the regions, then the stricter regions' box on
-  // whichever thread is free.
-  const double rs = std::min(1.0, static_cast<double>(options.region_size) / long_side);
-  const cv::Mat small = resized(image.bgr, rs);
+  const Sizes z = picture_sizes(image, options);
   const bool choosing = !options.hint_rect && options.hint_mask.empty() && options.choose_box;
-  const double cs = std::min(1.0, static_cast<double>(options.choice_size) / long_side);
-  // The quick passes' picture: for the box choice, or for the first pass on its own (not with a
-  // --mask, which needs neither).
-  const bool need_quick = choosing || (options.coarse_first_pass && options.hint_mask.empty());
-  const cv::Mat quick = need_quick ? resized(image.bgr, cs) : cv::Mat();
-  const cv::Size qsize = quick.size();
-  // The quick passes' pair weights, shared by all of them (the box choice's only).
-  const std::optional<GrabCutPairs> quick_pairs =
-      choosing ? std::optional<GrabCutPairs>(std::in_place, quick) : std::nullopt;
-  const int qpad = std::max(
-      1, static_cast<int>(std::lround(options.box_padding * std::max(qsize.width, qsize.height))));
-  const int quick_iterations = options.grabcut.rect_iterations;
-  // The working-size picture of step 3, made now: the final pass may start before the choice
-  // is complete (below).
-  const double ws = std::min(1.0, static_cast<double>(options.working_size) / long_side);
-  const cv::Mat working = resized(image.bgr, ws);
-  const cv::Size wsize = working.size();
-  const int pad = std::max(
-      2, static_cast<int>(std::lround(options.box_padding * std::max(wsize.width, wsize.height))));
-  CharacterRegions regions;
-  // The candidate boxes, in the order that breaks ties of box_score.
-  enum : std::size_t {
-    kCentred,        // 3 % in from the frame
-    kInner,          // 15 % in from the frame
-    kStrictRegions,  // the stricter regions' box
-    kOpenBottom,     // 3 % in from the frame, its bottom side the frame's
-    kFirstProposal   // the edge-box proposals, best first
-  };
-  const std::size_t n_proposals = static_cast<std::size_t>(options.proposals.count);
-  std::vector<Candidate> candidates(choosing ? kFirstProposal + n_proposals : std::size_t{0});
-  // GrabCut from the regions' box and seeds, first pass included: with no box choice, or when
-  // no box gave a matte worth scoring.
-  auto regions_input = [&] {
-    GrabCutInput in;
-    in.bgr = working;
-    in.box = padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
-    in.sure_fg = nearest(regions.character, wsize);
-    if (options.grabcut.background_regions) in.sure_bg = nearest(regions.background, wsize);
-    in.likely_fg = nearest(regions.character, wsize);  // with init_with_regions only
-    return in;
-  };
-  // Which kind of box candidate `best` of the box choice is, as the report names it.
-  auto kind_of = [&](std::size_t i) -> std::string {
-    if (i >= kFirstProposal) return "edge-box";
-    return i == kStrictRegions ? "strict-regions" : i == kOpenBottom ? "open-bottom" : "centred";
-  };
-  auto box_from = [&](std::size_t best) -> std::string {
-    return std::isfinite(candidates[best].score) ? kind_of(best) : "regions";
-  };
-  // The constrained pass's input when candidate `best` has won the box choice (3 below).
-  auto chosen_input = [&](std::size_t best) {
-    const Candidate& chosen = candidates[best];
-    if (!std::isfinite(chosen.score)) return regions_input();
-    GrabCutInput in;
-    in.bgr = working;
-    // The quick GrabCut's character starts the constrained pass (coarse_first_pass) or seeds
-    // the first; the regions chosen as the character are definite only inside it, and background
-    // regions are definite background only away from it.
-    if (options.coarse_first_pass) in.coarse_fg = chosen.fg;
-    in.box = padded(scale_rect(chosen.box, ws / cs, wsize), pad, wsize);
-    // The stricter regions' box may leave out a part of the character that the looser one
-    // holds; GrabCut may take it back inside the looser box.
-    if (best == kStrictRegions)
-      in.box |= padded(scale_rect(regions.box, ws / rs, wsize), pad, wsize);
-    in.likely_fg = nearest(chosen.fg, wsize);
-    in.sure_fg = in.likely_fg & nearest(regions.character, wsize);
-    cv::Mat near_fg;
-    cv::dilate(in.likely_fg, near_fg, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
-    if (options.grabcut.background_regions)
-      in.sure_bg = nearest(regions.background, wsize) & ~near_fg;
-    return in;
-  };
-  // The best box among `candidates` by box_score, a proposal's less proposals.margin, the
-  // earlier one on ties, over those marked in `among`.
-  auto rank = [&](std::size_t i) {
-    return candidates[i].score - (i >= kFirstProposal ? options.proposals.margin : 0.0);
-  };
-  auto best_of = [&](const std::vector<bool>& among) {
-    std::size_t best = 0;
-    for (std::size_t i = 1; i < candidates.size(); ++i)
-      if (among[i] && (!among[best] || rank(i) > rank(best))) best = i;
-    return best;
-  };
-  // The candidate boxes as jobs for both threads: the centred ones at once, the stricter
-  // regions' box when the regions are found; whichever thread is free takes the next one. A thread
-  // waits only while the regions are being found on the other; cv::parallel_for_ hands out its
-  // stripes in order, so a single thread (nested or serial run) finds the regions first and
-  // never waits.
-  std::mutex jobs_mutex;
-  std::condition_variable jobs_ready;
-  std::vector<std::pair<std::size_t, cv::Rect>> jobs;  // candidate index, box at choice_size
-  if (choosing) {
-    jobs.emplace_back(kCentred, centred_box(qsize, 0.03));
-    jobs.emplace_back(kOpenBottom, centred_box(qsize, 0.03, true));
-    jobs.emplace_back(kInner, centred_box(qsize, 0.15));
-  }
-  bool regions_known = false;
-  std::vector<bool> done(candidates.size(), true);  // false while a queued candidate is unscored
-  for (const auto& job : jobs) done[job.first] = false;
-  int running = 0;  // candidates being scored now
-  // The final pass run ahead. A thread with no box left to try while the other still scores
-  // one runs the constrained pass (3 below) for the best box so far; when the last box is
-  // scored and has beaten that one, the thread that scored it runs the pass for it at once,
-  // beside the first. The pass whose box won is used (its result depends only on its input and
-  // the seed), so the matte is the one the pass after the choice would give.
-  struct Ahead {
-    std::size_t best = 0;
-    cv::Rect box;  // its box at working_size
-    cv::Mat hard;
-    std::exception_ptr failure;
-    double ms = 0;
-  };
-  std::array<Ahead, 2> ahead;
-  int n_ahead = 0;  // passes started ahead
-  auto run_ahead = [&](Ahead& a) {
-    const auto t = Clock::now();
-    try {
-      SeededRng ahead_rng(options.seed);  // as the pass on the calling thread below
-      const GrabCutInput in = chosen_input(a.best);
-      a.box = in.box;
-      a.hard = grabcut_refine(in, options.grabcut);
-    } catch (...) {
-      a.failure = std::current_exception();
-    }
-    a.ms = ms_since(t);
-  };
-  auto work = [&] {
-    for (;;) {
-      std::pair<std::size_t, cv::Rect> job;
-      {
-        std::unique_lock<std::mutex> lock(jobs_mutex);
-        jobs_ready.wait(lock, [&] { return !jobs.empty() || regions_known; });
-        if (jobs.empty()) {
-          if (n_ahead > 0 || running == 0 || regions.box.area() == 0) return;
-          Ahead& a = ahead[static_cast<std::size_t>(n_ahead++)];
-          a.best = best_of(done);
-          lock.unlock();
-          run_ahead(a);
-          return;
-        }
-        job = jobs.front();  // in the order given: the 3 % centred box first, from the start
-        jobs.erase(jobs.begin());
-        ++running;
-      }
-      Candidate c = try_box(quick, *quick_pairs, job.second, quick_iterations,
-                            options.choice_start_step, options.seed);
-      std::unique_lock<std::mutex> lock(jobs_mutex);
-      candidates[job.first] = std::move(c);
-      done[job.first] = true;
-      --running;
-      if (n_ahead == 1 && running == 0 && jobs.empty() && regions_known) {
-        const std::size_t best = best_of(done);  // every box is scored: the winner
-        if (best != ahead[0].best) {
-          Ahead& a = ahead[static_cast<std::size_t>(n_ahead++)];
-          a.best = best;
-          lock.unlock();
-          run_ahead(a);
-        }
-      }
-    }
-  };
-  auto regions_known_now = [&] {
-    {
-      std::lock_guard<std::mutex> lock(jobs_mutex);
-      regions_known = true;
-    }
-    jobs_ready.notify_all();
-  };
-  side_by_side(
-      [&] {
-        std::vector<cv::Rect> proposals;
-        try {
-          SeededRng task_rng(options.seed);  // this task's thread: k-means of the region choice
-          const cv::Mat phases =
-              chan_vese_phases(chan_vese_data(small), options.chan_vese, options.split_depth);
-          regions = find_character_regions(small, phases, options.regions);
-          if (choosing && regions.box.area() > 0)
-            proposals = edge_box_proposals(quick, options.proposals);
-        } catch (...) {
-          regions_known_now();  // the other thread must not wait for boxes that never come
-          throw;
-        }
-        if (choosing && regions.box.area() > 0) {
-          const int ppad = static_cast<int>(
-              std::lround(options.proposals.padding * std::max(qsize.width, qsize.height)));
-          std::lock_guard<std::mutex> lock(jobs_mutex);
-          if (regions.strict_box.area() > 0) {
-            jobs.emplace_back(kStrictRegions,
-                              padded(scale_rect(regions.strict_box, cs / rs, qsize), qpad, qsize));
-            done[kStrictRegions] = false;
-          }
-          for (std::size_t i = 0; i < proposals.size(); ++i) {
-            jobs.emplace_back(kFirstProposal + i, padded(proposals[i], ppad, qsize));
-            done[kFirstProposal + i] = false;
-          }
-        }
-        regions_known_now();
-        work();
-      },
-      work);
-  summary.phases = 1 << options.split_depth;
+
+  std::vector<Candidate> candidates;
+  const FoundRegions found = regions_and_boxes(z, options, choosing, candidates);
+  const CharacterRegions& regions = found.regions;
+  summary.phases = found.phases;
   summary.regions = static_cast<int>(regions.info.size());
   for (const RegionInfo& r : regions.info) summary.character_regions += r.character ? 1 : 0;
   summary.regions_ms = ms_since(t0);
 
-  // 3. GrabCut from the box, then with the region constraints, at working_size.
   const auto t1 = Clock::now();
-  GrabCutInput gc;
-  gc.bgr = working;
-  std::optional<std::size_t> won;  // the box choice's winner
-  if (options.hint_rect) {
-    gc.box = scale_rect(*options.hint_rect & frame, ws, wsize);
-    if (options.grabcut.background_regions) gc.sure_bg = nearest(regions.background, wsize);
-    cv::Mat inside(wsize, CV_8U, cv::Scalar(0));
-    inside(gc.box).setTo(255);
-    gc.sure_fg = nearest(regions.character, wsize) & inside;
-    matte.source = "user-rect";
-  } else if (!options.hint_mask.empty()) {
-    const cv::Mat user = nearest(options.hint_mask >= 128, wsize);
-    gc.box = padded(bounding_box(user), pad, wsize);
-    gc.sure_fg = user;
-    gc.sure_bg = ~user;
-    matte.source = "user-mask";
-  } else {
-    if (regions.box.area() == 0) {
-      throw Error(ErrorCode::nothing_to_animate,
-                  "no character found: nothing in the picture stands out from its border");
-    }
-    if (choosing) {
-      won = best_of(std::vector<bool>(candidates.size(), true));
-      summary.box_from = box_from(*won);
-      for (std::size_t i = 0; i < candidates.size(); ++i)
-        if (candidates[i].box.area() > 0)
-          summary.candidates.push_back(
-              {kind_of(i), scale_rect(candidates[i].box, 1.0 / cs, full), candidates[i].score});
-      summary.box_candidates = static_cast<int>(summary.candidates.size());
-    } else {
-      gc = regions_input();
-    }
-    matte.source = "level-set-grabcut";
-  }
-  // The pass run ahead for the winning box, if one was.
-  const Ahead* ran_ahead = nullptr;
-  for (int i = 0; won && i < n_ahead; ++i)
-    if (ahead[static_cast<std::size_t>(i)].best == *won)
-      ran_ahead = &ahead[static_cast<std::size_t>(i)];
-  if (won && !ran_ahead) gc = chosen_input(*won);
-  if (options.coarse_first_pass && !choosing && options.hint_mask.empty()) {
-    // No box choice ran: the first pass runs on its own at choice_size.
-    gc.coarse_fg = quick_grabcut(quick, scale_rect(gc.box, cs / ws, qsize), quick_iterations,
-                                 options.choice_start_step, options.seed);
-  }
-  summary.working_box = scale_rect(ran_ahead ? ran_ahead->box : gc.box, 1.0 / ws, full);
-  cv::Mat hard_small;
-  if (ran_ahead) {
-    if (ran_ahead->failure) std::rethrow_exception(ran_ahead->failure);
-    hard_small = ran_ahead->hard;
-    summary.final_pass_ahead = true;
-    summary.grabcut_ms = ran_ahead->ms;
-  } else {
-    SeededRng pass_rng(
-        options.seed);  // the side-by-side tasks may have used this thread's generator
-    hard_small = grabcut_refine(gc, options.grabcut);
-    summary.grabcut_ms = ms_since(t1);
-  }
+  const GrabCutInput gc = grabcut_input(options, regions, candidates, z, matte);
+  summary.working_box = scale_rect(gc.box, 1.0 / z.ws, z.full);
+  const cv::Mat hard_small = working_size_grabcut(gc, options);
+  summary.grabcut_ms = ms_since(t1);
 
-  // 4. Full size: upsample, solve the band around the boundary again (band_refine), snap to the
-  // picture's edges and soften the boundary.
   const auto t2 = Clock::now();
-  const cv::Mat hard = wsize == full
-                           ? hard_small
-                           : band_refine(image.bgr, resize_mask(hard_small, full), options.grabcut);
-  matte.alpha = soft_alpha(hard, image.bgr, 1.0 / ws, options.soft);
-  matte.box = bounding_box(matte.alpha);
-  if (matte.box.area() == 0) throw Error(ErrorCode::nothing_to_animate, "no character found");
-  matte.regions = nearest(regions.components, full);
-  matte.regions.setTo(0, matte.alpha < 128);
+  full_size_matte(image, hard_small, regions, z, options, matte);
   summary.refine_ms = ms_since(t2);
   summary.total_ms = ms_since(t0);
   return matte;

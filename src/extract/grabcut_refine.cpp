@@ -16,17 +16,18 @@ namespace charanim {
 std::optional<std::string> GrabCutRefineOptions::validate() const {
   return first_problem({check_range("grabcut.rect_iterations", rect_iterations, 1, 50),
                         check_range("grabcut.mask_iterations", mask_iterations, 1, 50),
-                        check_range("grabcut.interior_erosion", interior_erosion, 0.0, 0.2),
-                        check_range("grabcut.piece_fraction", piece_fraction, 0.0, 1.0),
-                        check_range("grabcut.piece_gap", piece_gap, 0.0, 0.2),
                         check_range("grabcut.hole_fraction", hole_fraction, 0.0, 0.5),
                         check_range("grabcut.band", band, 0.0, 0.2),
-                        check_range("grabcut.band_iterations", band_iterations, 1, 20),
-                        check_range("grabcut.band_start_step", band_start_step, 1, 64),
-                        check_range("grabcut.start_step", start_step, 1, 64)});
+                        check_range("grabcut.band_iterations", band_iterations, 1, 20)});
 }
 
 namespace {
+
+// Erosion of the character regions before they become definite foreground, share of the long
+// side (at least 1 px): a region's edge pixels may be mixed with the background.
+constexpr double kInteriorErosion = 0.015;
+// A coarse pass that kept under this share of the box is a speck, not trusted: the first pass runs.
+constexpr double kMinCoarseShare = 0.05;
 
 cv::Mat eroded(const cv::Mat& mask, int r) {
   cv::Mat out;
@@ -106,26 +107,26 @@ cv::Mat without_small_holes(const cv::Mat& hard, double hole_fraction) {
   return out;
 }
 
-cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
-  ensure_valid(o);
-  CHARANIM_ASSERT(in.bgr.type() == CV_8UC3);
+namespace {
+
+// The working box: `in.box` in the frame, with at least one pixel of frame outside it (GrabCut
+// needs background samples).
+cv::Rect working_box(const GrabCutInput& in) {
   const cv::Rect frame(0, 0, in.bgr.cols, in.bgr.rows);
   cv::Rect box = in.box & frame;
-  // GrabCut needs background samples: keep at least one pixel of frame outside the box.
   if (box.width >= in.bgr.cols - 1 && box.height >= in.bgr.rows - 1) {
     box = cv::Rect(1, 1, in.bgr.cols - 2, in.bgr.rows - 2);
   }
   if (box.width < 2 || box.height < 2) {
     throw Error(ErrorCode::nothing_to_animate, "no character found: the character box is empty");
   }
-  cv::Mat mask(in.bgr.size(), CV_8U, cv::Scalar(cv::GC_BGD));
-  cv::Mat likely;
-  if (o.init_with_regions && !in.likely_fg.empty()) {
-    likely = cv::Mat(in.bgr.size(), CV_8U, cv::Scalar(0));
-    in.likely_fg(box).copyTo(likely(box));
-  }
-  // Both models need samples: fall back to the bare box when the likely pixels fill it or miss it.
-  const int n_likely = likely.empty() ? 0 : cv::countNonZero(likely);
+  return box;
+}
+
+// The first pass's labels in `mask`: from the coarse character when it holds enough of the box,
+// else GrabCut from the bare box.
+void first_pass(const GrabCutInput& in, const cv::Rect& box, const GrabCutRefineOptions& o,
+                cv::Mat& mask) {
   cv::Mat coarse;
   if (!in.coarse_fg.empty()) {
     CHARANIM_ASSERT(in.coarse_fg.type() == CV_8UC1);
@@ -133,47 +134,49 @@ cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
     resize_mask(in.coarse_fg, in.bgr.size())(box).copyTo(coarse(box));
   }
   const int n_coarse = coarse.empty() ? 0 : cv::countNonZero(coarse);
-  // A coarse pass that kept only a speck (under 5% of the box) is not trusted: the first pass runs.
-  const bool from_coarse = n_coarse >= 0.05 * box.area() && n_coarse < box.area();
+  const bool from_coarse = n_coarse >= kMinCoarseShare * box.area() && n_coarse < box.area();
   if (from_coarse) {
     // The first pass was run at a smaller size: its character starts the constrained pass.
     mask(box).setTo(cv::GC_PR_BGD);
     mask.setTo(cv::GC_PR_FGD, coarse);
-  } else if (n_likely > 0 && n_likely < box.area()) {
-    mask(box).setTo(cv::GC_PR_BGD);
-    mask.setTo(cv::GC_PR_FGD, likely);
-    run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_MASK, in.pairs,
-                o.start_step);
   } else {
     run_grabcut(in.bgr, mask, box, o.rect_iterations, cv::GC_INIT_WITH_RECT, in.pairs,
-                o.start_step);
+                in.start_step);
   }
+}
 
-  if (o.constrain || from_coarse) {
-    // The region constraints replace the user's touch-up strokes: definite labels from the
-    // Chan–Vese regions, every other pixel keeps GrabCut's probable label. Without constraints
-    // a coarse first pass is still refined at this size.
-    const int r = std::max(1, static_cast<int>(std::lround(o.interior_erosion *
-                                                           std::max(in.bgr.cols, in.bgr.rows))));
-    const cv::Mat fg_now = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);
-    if (o.constrain && !in.sure_fg.empty()) {
-      // Only where the first pass agrees, so a wrongly chosen region does not force itself in.
-      mask.setTo(cv::GC_FGD, eroded(in.sure_fg, r) & fg_now);
-    }
-    if (o.constrain && !in.sure_bg.empty()) mask.setTo(cv::GC_BGD, eroded(in.sure_bg, r));
-    cv::Mat outside(in.bgr.size(), CV_8U, cv::Scalar(255));
-    outside(box).setTo(0);
-    mask.setTo(cv::GC_BGD, outside);
-    const bool has_fg = cv::countNonZero((mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD)) > 0;
-    const bool has_bg = cv::countNonZero((mask == cv::GC_BGD) | (mask == cv::GC_PR_BGD)) > 0;
-    if (has_fg && has_bg)
-      run_grabcut(in.bgr, mask, box, o.mask_iterations, cv::GC_INIT_WITH_MASK, in.pairs,
-                  o.start_step);
-  }
+// The constrained pass (paper §4): the region constraints replace the user's touch-up strokes —
+// definite labels from the Chan–Vese regions, every other pixel keeps GrabCut's probable label.
+void constrained_pass(const GrabCutInput& in, const cv::Rect& box, const GrabCutRefineOptions& o,
+                      cv::Mat& mask) {
+  const int r = std::max(1, static_cast<int>(std::lround(kInteriorErosion *
+                                                         std::max(in.bgr.cols, in.bgr.rows))));
+  const cv::Mat fg_now = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);
+  // Only where the first pass agrees, so a wrongly chosen region does not force itself in.
+  if (!in.sure_fg.empty()) mask.setTo(cv::GC_FGD, eroded(in.sure_fg, r) & fg_now);
+  if (!in.sure_bg.empty()) mask.setTo(cv::GC_BGD, eroded(in.sure_bg, r));
+  cv::Mat outside(in.bgr.size(), CV_8U, cv::Scalar(255));
+  outside(box).setTo(0);
+  mask.setTo(cv::GC_BGD, outside);
+  const bool has_fg = cv::countNonZero((mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD)) > 0;
+  const bool has_bg = cv::countNonZero((mask == cv::GC_BGD) | (mask == cv::GC_PR_BGD)) > 0;
+  if (has_fg && has_bg)
+    run_grabcut(in.bgr, mask, box, o.mask_iterations, cv::GC_INIT_WITH_MASK, in.pairs,
+                in.start_step);
+}
 
+}  // namespace
+
+cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
+  ensure_valid(o);
+  CHARANIM_ASSERT(in.bgr.type() == CV_8UC3);
+  CHARANIM_ASSERT(!in.first_pass_only || in.coarse_fg.empty());
+  const cv::Rect box = working_box(in);
+  cv::Mat mask(in.bgr.size(), CV_8U, cv::Scalar(cv::GC_BGD));
+  first_pass(in, box, o, mask);
+  if (!in.first_pass_only) constrained_pass(in, box, o, mask);
   const cv::Mat hard = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);
-  return without_small_holes(character_pieces(hard, o.piece_fraction, o.piece_gap),
-                             o.hole_fraction);
+  return without_small_holes(character_pieces(hard), o.hole_fraction);
 }
 
 }  // namespace charanim

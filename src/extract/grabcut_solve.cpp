@@ -17,14 +17,9 @@
 // and the max-flow continues from the previous flow and search trees (Kohli & Torr 2005,
 // "Efficiently solving dynamic Markov random fields using graph cuts"). The cut is a minimum cut
 // of the new energy either way; it is the one cv::grabCut finds wherever the minimum cut is unique
-// (measured: the same labels as cv::grabCut on the 54 JPEG pictures of masks/ and composites/,
-// 200 px, 3 iterations from the 3 % box, and 320 px, 5 iterations from the 15 % box; every matte
-// of `charanim extract` on all 59 pictures of masks/ and composites/ and the 15 of portraits/ the
-// same bytes as with cv::grabCut, when every k-means started on all pixels, start_step 1, as
-// before 423ee9d). Where it is not —
-// flat-coloured drawings, whose equal neighbours give exactly equal weights, so several cuts cost
-// the same to rounding — the two solvers may pick different ones: on twopose/'s PNG drawings 5 of
-// 18 hard mattes differ, by 1 to 7,012 pixels (the troll's B, out of 111,000).
+// (with every k-means started on all pixels, start_step 1). Where it is not — flat-coloured
+// drawings, whose equal neighbours give exactly equal weights, so several cuts cost the same to
+// rounding — the two solvers may pick different ones.
 
 #include "charanim/extract/grabcut_solve.hpp"
 

@@ -13,18 +13,17 @@
 namespace charanim {
 
 std::optional<std::string> SoftAlphaOptions::validate() const {
-  return first_problem({check_range("soft_alpha.radius_px", radius_px, 0, 200),
-                        check_range("soft_alpha.eps", eps, 1e-8, 1.0),
-                        check_range("soft_alpha.band_px", band_px, 0, 400)});
+  return check_range("soft_alpha.eps", eps, 1e-8, 1.0);
 }
 
 cv::Mat soft_alpha(const cv::Mat& hard, const cv::Mat& guide, double upsampling,
                    const SoftAlphaOptions& o) {
   ensure_valid(o);
   CHARANIM_ASSERT(hard.type() == CV_8U && guide.type() == CV_8UC3 && hard.size() == guide.size());
-  const int radius = o.radius_px > 0 ? o.radius_px
-                                     : std::max(2, static_cast<int>(std::lround(1.5 * upsampling)));
-  const int band = o.band_px > 0 ? o.band_px : 2 * radius;
+  // The radius covers one and a half upsampled pixels (at least 2 px): enough to move a coarse
+  // boundary onto the picture's edge; the band is twice that.
+  const int radius = std::max(2, static_cast<int>(std::lround(1.5 * upsampling)));
+  const int band = 2 * radius;
   // Only the band around the boundary is filtered: crop to its bounding box (plus the radius).
   // Both labels within the elliptic element of radius `band`.
   const cv::Mat edge_band = near_both_labels(hard, band);

@@ -38,79 +38,37 @@ template <class V> void fields(V& v, ChanVeseOptions& o) {
   v("nu", o.nu);
   v("lambda1", o.lambda1);
   v("lambda2", o.lambda2);
-  v("dt", o.dt);
-  v("epsilon", o.epsilon);
   v("tolerance", o.tolerance);
   v("max_iterations", o.max_iterations);
-  v("init_period", o.init_period);
 }
 
 template <class V> void fields(V& v, CharacterRegionOptions& o) {
-  v("min_region_fraction", o.min_region_fraction);
-  v("border_clusters", o.border_clusters);
-  v("border_band", o.border_band);
-  v("colour_sigma", o.colour_sigma);
-  v("colour_weight", o.colour_weight);
-  v("saliency_weight", o.saliency_weight);
-  v("centre_sigma", o.centre_sigma);
   v("select_ratio", o.select_ratio);
   v("strict_select_ratio", o.strict_select_ratio);
-  v("min_score", o.min_score);
-  v("link_distance", o.link_distance);
-  v("min_candidate_fraction", o.min_candidate_fraction);
-  v("phase_contact", o.phase_contact);
-  v("background_contact", o.background_contact);
-  v("contact_sigma", o.contact_sigma);
-  v("side_contact", o.side_contact);
-  v("geodesic_sigma", o.geodesic_sigma);
-  v("geodesic_clip", o.geodesic_clip);
-  v("contrast_spatial_sigma", o.contrast_spatial_sigma);
 }
 
 template <class V> void fields(V& v, GrabCutRefineOptions& o) {
   v("rect_iterations", o.rect_iterations);
   v("mask_iterations", o.mask_iterations);
-  v("interior_erosion", o.interior_erosion);
-  v("constrain", o.constrain);
-  v("background_regions", o.background_regions);
-  v("init_with_regions", o.init_with_regions);
-  v("piece_fraction", o.piece_fraction);
-  v("piece_gap", o.piece_gap);
   v("hole_fraction", o.hole_fraction);
   v("band", o.band);
   v("band_iterations", o.band_iterations);
-  v("band_start_step", o.band_start_step);
-  v("start_step", o.start_step);
 }
 
 template <class V> void fields(V& v, SoftAlphaOptions& o) {
-  v("radius_px", o.radius_px);
   v("eps", o.eps);
-  v("band_px", o.band_px);
 }
 
 template <class V> void fields(V& v, EdgeProposalOptions& o) {
   v("count", o.count);
-  v("size", o.size);
-  v("step", o.step);
-  v("min_share", o.min_share);
-  v("max_share", o.max_share);
-  v("edge_gain", o.edge_gain);
-  v("max_overlap", o.max_overlap);
-  v("padding", o.padding);
-  v("margin", o.margin);
 }
 
 template <class V> void fields(V& v, ExtractOptions& o) {
   v("working_size", o.working_size);
   v("region_size", o.region_size);
   v("split_depth", o.split_depth);
-  v("box_padding", o.box_padding);
   v("choose_box", o.choose_box);
   v("choice_size", o.choice_size);
-  v("choice_start_step", o.choice_start_step);
-  v("coarse_first_pass", o.coarse_first_pass);
-  v("uniform_stddev", o.uniform_stddev);
   v("chan_vese", o.chan_vese);
   v("regions", o.regions);
   v("proposals", o.proposals);

@@ -30,11 +30,8 @@ struct ChanVeseOptions {
   double nu = 0.0;            // ν: weight of the area inside
   double lambda1 = 1.0;       // λ1: weight of the inside data term
   double lambda2 = 1.0;       // λ2: weight of the outside data term
-  double dt = 0.5;            // time step of the explicit scheme (halved when F would rise)
-  double epsilon = 1.0;       // ε of H_ε and δ_ε
   double tolerance = 1e-3;    // stop when fewer than this share of the domain's pixels changed side in a step
   int max_iterations = 200;   // iterations at most per two-phase solve
-  double init_period = 10.0;  // period, in pixels, of the checkerboard initial φ
   std::optional<std::string> validate() const;
 };
 

@@ -4,24 +4,22 @@
 //  1. Chan–Vese regions (chan_vese.hpp) on a small copy of the picture (`region_size`).
 //  2. The character regions (character_regions.hpp): background = the phase that dominates the
 //     border; the character = the best-scoring group of the other regions. Their box starts
-//     GrabCut with no user input — or, with `choose_box`, one of up to six candidate boxes: the
-//     box of the regions chosen with a stricter score ratio (`regions.strict_select_ratio`), two
-//     boxes centred in the frame (3 % and 15 % in from it), the 3 % one open at the bottom (a
-//     subject cut off by the picture's bottom edge) and the first `proposals.count` edge-box
-//     proposals (edge_proposals.hpp: boxes that enclose whole edge contours, padded; a drawn
-//     character apart from a second distinct thing beside it), each tried with a quick GrabCut on
-//     a small copy (`choice_size`); a matte under 5 % of the picture is no candidate. The one
-//     whose character and background are most distinct in colour and whose character touches
-//     the frame least (the bottom edge at half weight) is kept (`box_score` in extract.cpp), a
-//     proposal only when it scores `proposals.margin` better than the others.
-//     The centred boxes are tried on a second thread while the regions are found; a thread
-//     with no box left to try runs step 3 ahead for the best box so far (and the thread that
-//     scores the last box runs it for that box if it wins), so the matte does not depend on
-//     the number of threads.
+//     GrabCut with no user input (the paper's own start, `choose_box` off) — or, with
+//     `choose_box`, one of up to six candidate boxes: the box of the regions chosen with a
+//     stricter score ratio (`regions.strict_select_ratio`), two boxes centred in the frame (3 %
+//     and 15 % in from it), the 3 % one open at the bottom (a subject cut off by the picture's
+//     bottom edge) and the first `proposals.count` edge-box proposals (edge_proposals.hpp: boxes
+//     that enclose whole edge contours, padded; a drawn character apart from a second distinct
+//     thing beside it), each tried with a quick GrabCut on a small copy (`choice_size`); a matte
+//     under 5 % of the picture is no candidate. The one whose character and background are most
+//     distinct in colour and whose character touches the frame least (the bottom edge at half
+//     weight) is kept (`box_score` in extract.cpp), a proposal only when it scores a margin
+//     better than the others. The frame's boxes are tried side by side with the regions being
+//     found, the others once they are; every quick pass starts from the seed, so the matte does
+//     not depend on the number of threads.
 //  3. Constraints (grabcut_refine.hpp): eroded region interiors are definite foreground, the
-//     outside of the box and the background regions definite background; GrabCut runs again
-//     at `working_size`, started from the chosen box's quick GrabCut (coarse-to-fine, with
-//     `coarse_first_pass`; else GrabCut's first pass runs at `working_size` too).
+//     outside of the box definite background; GrabCut runs again at `working_size`, started
+//     from the chosen box's quick GrabCut (coarse-to-fine).
 //  4. Full size (soft_alpha.hpp): the matte is upsampled and a guided filter over the full-size
 //     picture snaps it to the picture's edges and gives it a soft band.
 //
@@ -54,7 +52,7 @@ struct BoxCandidate {
 };
 
 struct ExtractSummary {
-  int phases = 0;              // Chan–Vese phases used
+  int phases = 0;              // Chan–Vese phases that hold pixels (at most 2^split_depth)
   int regions = 0;             // regions (connected, not specks)
   int character_regions = 0;   // regions chosen as the character
   cv::Rect working_box;        // the box that started GrabCut, at full size
@@ -65,9 +63,6 @@ struct ExtractSummary {
                                // candidate gave a matte worth scoring
   double regions_ms = 0;       // Chan–Vese + region choice, side by side with the box candidates' quick GrabCuts
   double grabcut_ms = 0;       // the working-size GrabCut (and its first pass when no box choice ran)
-  bool final_pass_ahead = false;  // the working-size GrabCut ran during the box choice, on the
-                                  // thread that had no box left to try, for the box that won
-                                  // (then grabcut_ms overlaps regions_ms)
   double refine_ms = 0;  // full size: upsampling, the band GrabCut (grabcut.band) and soft alpha
   double total_ms = 0;         // the whole extraction
 };
@@ -85,15 +80,8 @@ struct ExtractOptions {
   int working_size = 320;            // long side, in pixels, at which GrabCut runs
   int region_size = 200;             // long side, in pixels, at which Chan–Vese runs
   int split_depth = 2;               // Chan–Vese two-phase splitting levels (2^depth phases at most)
-  double box_padding = 0.03;         // padding of the character box, share of the long side
-  bool choose_box = true;            // try centred boxes beside the regions' box, keep the best
+  bool choose_box = true;            // try other boxes beside the regions' box, keep the best (off: the paper's)
   int choice_size = 200;             // long side, in pixels, of the quick GrabCuts that choose it
-  // Their k-means start on every choice_start_step-th pixel of each label (grabcut_solve's
-  // start_step). The box choice hangs on these mattes: measured (mean IoU composites/, masks/
-  // single-subject), 1: 0.8544, 0.8124; 2: 0.8107, 0.7729; 4: 0.8237, 0.8018. So 1, all of them.
-  int choice_start_step = 1;
-  bool coarse_first_pass = true;     // GrabCut's first pass runs at choice_size only (coarse-to-fine)
-  double uniform_stddev = 2.0;       // a picture whose colours vary less than this (0–255) is blank
   ChanVeseOptions chan_vese;         // level set parameters
   CharacterRegionOptions regions;    // which regions are the character
   EdgeProposalOptions proposals;     // the edge-box proposals among the candidate boxes

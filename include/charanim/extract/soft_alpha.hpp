@@ -5,7 +5,7 @@
 // (He, Sun & Tang 2010; cv::ximgproc::guidedFilter from OpenCV contrib) with the full-size colour
 // picture as guide: the filtered coverage follows the picture's edges, which both snaps a coarse
 // boundary to the true edge and gives mixed pixels intermediate values. Outside a band of
-// `band_px` pixels around the boundary the matte stays exactly 0 or 255.
+// twice the filter's radius around the boundary the matte stays exactly 0 or 255.
 
 #include <optional>
 #include <string>
@@ -15,9 +15,7 @@
 namespace charanim {
 
 struct SoftAlphaOptions {
-  int radius_px = 0;       // guided-filter radius at full size (0 = from the upsampling factor, ≥ 2)
   double eps = 1e-3;       // guided-filter regularisation (colours in [0,1]); smaller follows edges more
-  int band_px = 0;         // soft band half-width at full size (0 = 2 × radius)
   std::optional<std::string> validate() const;
 };
 

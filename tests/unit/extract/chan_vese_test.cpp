@@ -114,7 +114,7 @@ TEST(ChanVese, AUniformPhaseIsNotSplit) {
 TEST(ChanVese, OptionsAreValidated) {
   ChanVeseOptions o;
   EXPECT_FALSE(o.validate());
-  o.dt = 0;
+  o.max_iterations = 0;
   EXPECT_TRUE(o.validate());
 }
 

@@ -64,9 +64,6 @@ TEST(EdgeProposals, NoneOnAPictureWithoutEdges) {
 TEST(EdgeProposals, OptionsAreChecked) {
   EdgeProposalOptions o;
   EXPECT_FALSE(o.validate());
-  o.min_share = 0.6;
-  EXPECT_TRUE(o.validate());  // above max_share
-  o = EdgeProposalOptions{};
   o.count = -1;
   EXPECT_TRUE(o.validate());
   EXPECT_THROW(edge_box_proposals(cv::Mat(10, 10, CV_8UC3, cv::Scalar(0)), o), Error);
@@ -94,12 +91,12 @@ TEST(EdgeProposals, OutlinedCharacterBesideALitRockIsProposedAlone) {
   for (std::size_t i = 0; i < boxes.size(); ++i) {
     const cv::Rect& b = boxes[i];
     best = std::max(best, box_iou(b, truth));
-    EXPECT_GE(b.area(), o.min_share * small.total());
-    EXPECT_LE(b.area(), o.max_share * small.total());
+    EXPECT_GE(b.area(), 0.05 * small.total());  // the smallest share a proposal may have
+    EXPECT_LE(b.area(), 0.5 * small.total());  // and the largest
     const int sides = (b.x <= 1) + (b.y <= 1) + (b.x + b.width >= small.cols - 1) +
                       (b.y + b.height >= small.rows - 1);
     EXPECT_LE(sides, 1);
-    for (std::size_t j = 0; j < i; ++j) EXPECT_LE(box_iou(boxes[j], b), o.max_overlap);
+    for (std::size_t j = 0; j < i; ++j) EXPECT_LE(box_iou(boxes[j], b), 0.5);
   }
   EXPECT_GE(best, 0.6);
 }

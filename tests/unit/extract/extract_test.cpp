@@ -2,6 +2,7 @@
 
 #include <filesystem>
 #include <string>
+#include <tuple>
 #include <utility>
 
 #include <gtest/gtest.h>
@@ -46,6 +47,28 @@ TEST(Extract, RegionsAreFilledInsideTheCharacterOnly) {
       if (int l = m.regions.at<int>(y, x); l > 0 && std::find(labels.begin(), labels.end(), l) == labels.end())
         labels.push_back(l);
   EXPECT_GE(labels.size(), 2u);
+}
+
+// A flat disk on a flat background: one split gives its two phases; deeper splitting finds
+// little more to split (the disk's blurred rim at most), so the summary, which counts the phases
+// that hold pixels, stays below the most the depth allows.
+TEST(Extract, SummaryCountsThePhasesUsed) {
+  cv::Mat bgr(120, 160, CV_8UC3, cv::Scalar(200, 180, 150));
+  cv::circle(bgr, {80, 60}, 30, cv::Scalar(30, 40, 190), cv::FILLED);
+  for (const int depth : {1, 2, 3}) {
+    ExtractOptions o;
+    o.split_depth = depth;
+    const Matte m = extract_character(Image{bgr, cv::Mat()}, o);
+    if (depth == 1) EXPECT_EQ(m.summary.phases, 2);
+    else EXPECT_LE(m.summary.phases, 3) << "depth " << depth;
+  }
+  // The synthetic character on its textured background needs more, within the depth's limit.
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  const Matte m = extract_character(Image{c.bgr, cv::Mat()});
+  EXPECT_GT(m.summary.phases, 2);
+  EXPECT_LE(m.summary.phases, 4);
+  EXPECT_GE(m.summary.regions, m.summary.character_regions);
+  EXPECT_GT(m.summary.character_regions, 0);
 }
 
 TEST(Extract, LargerPictureOfTheSameCharacter) {
@@ -207,10 +230,9 @@ TEST(Extract, EdgeBoxProposalLeavesTheLitRockOut) {
   EXPECT_LT(iou(rock.alpha, t.mask), 0.6);
 }
 
-// The squirrel reading before a lit rock face: his proposal scores 0.024 above the 3 % box,
-// which takes the rock in with him. The proposal's margin (0.015) lets it win; the 0.04 once
-// used did not.
-TEST(Extract, AProposalAheadByLessThanTheOldMarginWins) {
+// A cartoon before a lit rock face: his proposal scores a little above the 3 % box (by more
+// than the proposals' margin), which takes the rock in with him.
+TEST(Extract, AProposalAheadByMoreThanItsMarginWins) {
   CHARANIM_REQUIRE_SHARED_DATA(data);
   const Truth t =
       load_truth(data, "composites/composite_openclipart_cartoon_squirrel_mike_sm1", ".jpg");
@@ -218,9 +240,9 @@ TEST(Extract, AProposalAheadByLessThanTheOldMarginWins) {
   const Matte m = extract_character(Image{t.picture, cv::Mat()});
   EXPECT_EQ(m.summary.box_from, "edge-box");
   EXPECT_GE(iou(m.alpha, t.mask), 0.9);
-  ExtractOptions wide;
-  wide.proposals.margin = 0.04;
-  const Matte rock = extract_character(Image{t.picture, cv::Mat()}, wide);
+  ExtractOptions without;
+  without.proposals.count = 0;
+  const Matte rock = extract_character(Image{t.picture, cv::Mat()}, without);
   EXPECT_EQ(rock.summary.box_from, "centred");
   EXPECT_LT(iou(rock.alpha, t.mask), 0.6);
 }
@@ -237,33 +259,26 @@ TEST(Extract, AHeadInColoursOfItsOwnIsKept) {
   EXPECT_GE(m.alpha.at<std::uint8_t>(100, 270), 128) << "his face";
 }
 
-// On two threads the working-size pass runs during the box choice, on the thread with no box
-// left to try: for the best box so far, and again for the last box when that one wins. The
-// matte is the one a single thread gives, where the pass runs after the choice. The man: the
-// first pass ahead is kept; the Berkeley photo 376043: the strict regions' box, scored last,
-// wins, and the second is kept; the dancer: an edge-box proposal wins.
-TEST(Extract, FinalPassRunAheadGivesTheSameMatte) {
+// The box choice's quick passes run side by side with the regions being found; each starts from
+// the seed, so one thread gives the matte two give. Three pictures: one where a frame box wins,
+// one where the strict regions' box (scored after the regions) wins, one where a proposal wins.
+TEST(Extract, TheMatteDoesNotDependOnTheNumberOfThreads) {
   CHARANIM_REQUIRE_SHARED_DATA(data);
   const int threads = cv::getNumThreads();
-  for (const auto& [name, ext] :
-       {std::pair<std::string, std::string>{"composites/composite_openclipart_man_01", ".jpg"},
-        {"masks/grabcut_376043", ".jpg"},
-        {"composites/composite_tuxpaint_woman_dancing", ".jpg"}}) {
+  for (const auto& [name, ext, from] :
+       {std::tuple<std::string, std::string, std::string>{
+            "composites/composite_openclipart_man_01", ".jpg", ""},
+        {"masks/grabcut_376043", ".jpg", "strict-regions"},
+        {"composites/composite_tuxpaint_woman_dancing", ".jpg", "edge-box"}}) {
     const Truth t = load_truth(data, name, ext);
     ASSERT_FALSE(t.picture.empty());
     cv::setNumThreads(1);
     const Matte serial = extract_character(Image{t.picture, cv::Mat()});
-    EXPECT_FALSE(serial.summary.final_pass_ahead) << name;
     cv::setNumThreads(2);
-    // Whether a thread is left idle depends on the timing of both; over a few runs one is.
-    bool ahead = false;
-    for (int run = 0; run < 4 && !ahead; ++run) {
-      const Matte parallel = extract_character(Image{t.picture, cv::Mat()});
-      ahead = parallel.summary.final_pass_ahead;
-      EXPECT_EQ(cv::norm(serial.alpha, parallel.alpha, cv::NORM_INF), 0) << name;
-      EXPECT_EQ(parallel.summary.box_from, serial.summary.box_from) << name;
-    }
-    EXPECT_TRUE(ahead) << name;
+    const Matte parallel = extract_character(Image{t.picture, cv::Mat()});
+    EXPECT_EQ(cv::norm(serial.alpha, parallel.alpha, cv::NORM_INF), 0) << name;
+    EXPECT_EQ(parallel.summary.box_from, serial.summary.box_from) << name;
+    if (!from.empty()) EXPECT_EQ(serial.summary.box_from, from) << name;
   }
   cv::setNumThreads(threads);
 }

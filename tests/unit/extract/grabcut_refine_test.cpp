@@ -195,7 +195,6 @@ TEST(GrabCutBand, SolvesWhatGrabCutOnTheBandsBoxSolves) {
   GrabCutRefineOptions o;
   o.band = 0.03;  // 12 px either side
   o.hole_fraction = 0;
-  o.piece_fraction = 0;
   cv::Mat d_in, d_out;
   cv::distanceTransform(coarse, d_in, cv::DIST_L2, 3);
   cv::distanceTransform(~coarse, d_out, cv::DIST_L2, 3);
@@ -212,13 +211,12 @@ TEST(GrabCutBand, SolvesWhatGrabCutOnTheBandsBoxSolves) {
     cv::Mat out = coarse.clone();
     out(roi).setTo(0);
     out(roi).setTo(255, (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD));
-    return character_pieces(out, o.piece_fraction, o.piece_gap);  // as band_refine keeps them
+    return character_pieces(out);  // as band_refine keeps them
   };
-  o.band_start_step = 1;  // cv::grabCut's start: k-means on every pixel
   auto ours = [&](int iterations) {
     o.band_iterations = iterations;
     cv::theRNG().state = 5;  // the k-means from the same state as cv::grabCut's
-    return band_refine(bgr, coarse, o);
+    return band_refine(bgr, coarse, o, 1);  // start 1: cv::grabCut's k-means on every pixel
   };
   const cv::Mat theirs1 = grabcut_on_box(1), theirs2 = grabcut_on_box(2);
   const cv::Mat ours1 = ours(1), ours2 = ours(2);
@@ -247,11 +245,10 @@ TEST(GrabCutBand, ASubsampledStartMovesFewOfTheBandsPixels) {
   cv::resize(truth, small, cv::Size(), s, s, cv::INTER_AREA);
   cv::resize(small >= 128, coarse, truth.size(), 0, 0, cv::INTER_NEAREST);
   GrabCutRefineOptions o;
-  ASSERT_EQ(o.band_start_step, 4);
+  ASSERT_EQ(kSubsampledStart, 4);
   auto refined = [&](int step) {
-    o.band_start_step = step;
     cv::theRNG().state = 5;
-    return band_refine(bgr, coarse, o);
+    return band_refine(bgr, coarse, o, step);
   };
   const cv::Mat every = refined(1), fourth = refined(4);
   auto iou = [&](const cv::Mat& m) {
@@ -384,13 +381,9 @@ TEST(GrabCutRefine, PieceAndHoleOptionsAreValidated) {
   EXPECT_FALSE(GrabCutRefineOptions{}.validate());
   // Each setter alone makes the defaults invalid.
   const std::vector<void (*)(GrabCutRefineOptions&)> bad = {
-      [](GrabCutRefineOptions& o) { o.piece_fraction = 1.5; },
-      [](GrabCutRefineOptions& o) { o.piece_gap = -0.1; },
       [](GrabCutRefineOptions& o) { o.hole_fraction = 0.9; },
       [](GrabCutRefineOptions& o) { o.band = 0.5; },
-      [](GrabCutRefineOptions& o) { o.band_iterations = 0; },
-      [](GrabCutRefineOptions& o) { o.band_start_step = 0; },
-      [](GrabCutRefineOptions& o) { o.start_step = 0; }};
+      [](GrabCutRefineOptions& o) { o.band_iterations = 0; }};
   for (std::size_t i = 0; i < bad.size(); ++i) {
     GrabCutRefineOptions o;
     bad[i](o);
@@ -398,7 +391,7 @@ TEST(GrabCutRefine, PieceAndHoleOptionsAreValidated) {
   }
   ExtractOptions e;
   EXPECT_FALSE(e.validate());
-  e.choice_start_step = 0;
+  e.choice_size = 0;
   EXPECT_TRUE(e.validate());
 }
 
