@@ -109,49 +109,45 @@ void summary(const char* title, const std::vector<Row>& rows, bool peer) {
   std::printf("  median %.0f ms/MP\n", median(per_mp));
 }
 
-}  // namespace
+constexpr const char* kUsage =
+    "usage: evaluate_extraction FOLDER [--cli PATH] [--no-peer] [--only SUBSTRING] [--keep DIR] "
+    "[--config FILE]\n";
 
-int main(int argc, char** argv) {
-  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
-  std::string folder_arg, only;
+struct Args {
+  std::string folder, only, keep;
   std::string cli = CHARANIM_CLI_PATH;
-  std::string keep;
   std::string config;  // passed to `charanim extract --config`
   bool peer = true;
+};
+
+// The command line; exits with 0 for --help, 2 for a usage error.
+Args parse_args(int argc, char** argv) {
+  Args args;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--cli" && i + 1 < argc) cli = argv[++i];
-    else if (a == "--no-peer") peer = false;
-    else if (a == "--only" && i + 1 < argc) only = argv[++i];
-    else if (a == "--keep" && i + 1 < argc) keep = argv[++i];
-    else if (a == "--config" && i + 1 < argc) config = argv[++i];
+    if (a == "--cli" && i + 1 < argc) args.cli = argv[++i];
+    else if (a == "--no-peer") args.peer = false;
+    else if (a == "--only" && i + 1 < argc) args.only = argv[++i];
+    else if (a == "--keep" && i + 1 < argc) args.keep = argv[++i];
+    else if (a == "--config" && i + 1 < argc) args.config = argv[++i];
     else if (a == "-h" || a == "--help") {
-      std::cout << "usage: evaluate_extraction FOLDER [--cli PATH] [--no-peer] [--only SUBSTRING] [--keep DIR] [--config FILE]\n";
-      return 0;
-    } else if (folder_arg.empty()) folder_arg = a;
+      std::cout << kUsage;
+      std::exit(0);
+    } else if (args.folder.empty()) args.folder = a;
     else {
       std::cerr << "evaluate_extraction: unexpected argument '" << a << "'\n";
-      return 2;
+      std::exit(2);
     }
   }
-  if (folder_arg.empty()) {
-    std::cerr << "usage: evaluate_extraction FOLDER [--cli PATH] [--no-peer] [--only SUBSTRING] [--keep DIR] [--config FILE]\n";
-    return 2;
+  if (args.folder.empty()) {
+    std::cerr << kUsage;
+    std::exit(2);
   }
-  const fs::path folder = fs::absolute(folder_arg);
-  if (!fs::is_directory(folder)) {
-    std::cerr << "evaluate_extraction: not a folder: " << folder << "\n";
-    return 3;
-  }
-  if (!fs::exists(cli)) {
-    std::cerr << "evaluate_extraction: charanim not found at " << cli << " (use --cli PATH)\n";
-    return 3;
-  }
-  const fs::path scratch = keep.empty() ? fs::temp_directory_path() / ("evaluate_extraction." + std::to_string(getpid()))
-                                        : fs::path(keep);
-  fs::create_directories(scratch);
-  const std::set<std::string> multi = multi_subject(folder);
+  return args;
+}
 
+// The pictures of `folder` that have a mask, sorted.
+std::vector<fs::path> pictures_with_masks(const fs::path& folder, const std::string& only) {
   std::vector<fs::path> images;
   for (const auto& e : fs::directory_iterator(folder)) {
     const fs::path p = e.path();
@@ -164,86 +160,128 @@ int main(int argc, char** argv) {
     images.push_back(p);
   }
   std::sort(images.begin(), images.end());
+  return images;
+}
+
+// Ground truth that does not fit its picture is a broken folder, not a score of 0: one line on
+// stderr and exit 3.
+void check_truth(const cv::Mat& bgr, const fs::path& img, const cv::Mat& m, const std::string& file,
+                 const Args& args, const fs::path& scratch) {
+  std::error_code ignored;
+  if (bgr.empty()) {
+    std::cerr << "evaluate_extraction: cannot read " << img << "\n";
+    if (args.keep.empty()) fs::remove_all(scratch, ignored);
+    std::exit(3);
+  }
+  if (m.empty() || m.size() != bgr.size()) {
+    std::cerr << "evaluate_extraction: " << file
+              << (m.empty() ? " cannot be read"
+                            : cv::format(" is %dx%d but its picture is %dx%d", m.cols, m.rows,
+                                         bgr.cols, bgr.rows))
+              << "\n";
+    if (args.keep.empty()) fs::remove_all(scratch, ignored);
+    std::exit(3);
+  }
+}
+
+// `charanim extract` on `img`: its IoU and the stage's time from the report into `r`.
+void run_extract(const fs::path& img, const cv::Mat& truth, const cv::Mat& ignore,
+                 const Args& args, const fs::path& scratch, Row& r) {
+  const fs::path matte_path = scratch / (r.name + ".matte.png");
+  const fs::path report_path = scratch / (r.name + ".json");
+  std::error_code ec;
+  fs::remove(matte_path, ec);
+  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::string> cmd = {args.cli, "extract", img.string(), "-o", matte_path.string(),
+                                  "--report", report_path.string(), "-q"};
+  if (!args.config.empty()) cmd.insert(cmd.end(), {"--config", args.config});
+  r.exit_code = run(cmd);
+  r.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  if (r.exit_code == 0) {
+    const cv::Mat matte = cv::imread(matte_path.string(), cv::IMREAD_GRAYSCALE);
+    r.iou = iou(matte, truth, ignore);
+    std::ifstream in(report_path);
+    const nlohmann::json j = nlohmann::json::parse(in);
+    r.ms = j["timings_ms"]["extract"].get<double>();
+  } else {
+    r.iou = 0;  // no matte counts as an empty one
+    r.ms = r.wall_ms;
+  }
+}
+
+// The peer: cv::grabCut from the true mask's bounding box, 5 iterations.
+void run_peer(const cv::Mat& bgr, const cv::Mat& truth, const cv::Mat& ignore, Row& r) {
+  std::vector<cv::Point> pts;
+  cv::findNonZero(truth >= 128, pts);
+  const cv::Rect box = cv::boundingRect(pts);
+  cv::Mat mask(bgr.size(), CV_8U, cv::Scalar(cv::GC_BGD)), bgd, fgd;
+  cv::theRNG().state = 1;
+  const auto t1 = std::chrono::steady_clock::now();
+  cv::grabCut(bgr, mask, box, bgd, fgd, 5, cv::GC_INIT_WITH_RECT);
+  r.peer_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+  const cv::Mat fg = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);
+  r.peer_iou = iou(fg, truth, ignore);
+}
+
+Row evaluate(const fs::path& folder, const fs::path& img, const std::set<std::string>& multi,
+             const Args& args, const fs::path& scratch) {
+  Row r;
+  r.name = img.stem().string();
+  r.multi = multi.count(r.name) > 0;
+  const cv::Mat truth = cv::imread((folder / (r.name + ".mask.png")).string(), cv::IMREAD_GRAYSCALE);
+  const fs::path ignore_path = folder / (r.name + ".ignore.png");
+  const cv::Mat ignore = fs::exists(ignore_path) ? cv::imread(ignore_path.string(), cv::IMREAD_GRAYSCALE) : cv::Mat();
+  const cv::Mat bgr = cv::imread(img.string(), cv::IMREAD_COLOR);
+  r.size = bgr.size();
+  check_truth(bgr, img, truth, r.name + ".mask.png", args, scratch);
+  if (fs::exists(ignore_path)) check_truth(bgr, img, ignore, r.name + ".ignore.png", args, scratch);
+  run_extract(img, truth, ignore, args, scratch, r);
+  if (args.peer) run_peer(bgr, truth, ignore, r);
+  return r;
+}
+
+void print_row(const Row& r, bool peer) {
+  std::printf("%-48s %4dx%-4d %6.3f %6s %8.0f %8s %7s%s%s\n", r.name.c_str(), r.size.width, r.size.height,
+              r.iou, peer ? cv::format("%.3f", r.peer_iou).c_str() : "-", r.ms,
+              peer ? cv::format("%.0f", r.peer_ms).c_str() : "-",
+              peer ? cv::format("%.3f", r.ms / r.peer_ms).c_str() : "-", r.multi ? "  MULTI-SUBJECT" : "",
+              r.exit_code ? cv::format("  (exit %d)", r.exit_code).c_str() : "");
+  std::fflush(stdout);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  const Args args = parse_args(argc, argv);
+  const fs::path folder = fs::absolute(args.folder);
+  if (!fs::is_directory(folder)) {
+    std::cerr << "evaluate_extraction: not a folder: " << folder << "\n";
+    return 3;
+  }
+  if (!fs::exists(args.cli)) {
+    std::cerr << "evaluate_extraction: charanim not found at " << args.cli << " (use --cli PATH)\n";
+    return 3;
+  }
+  const fs::path scratch = args.keep.empty() ? fs::temp_directory_path() / ("evaluate_extraction." + std::to_string(getpid()))
+                                             : fs::path(args.keep);
+  fs::create_directories(scratch);
+  const std::set<std::string> multi = multi_subject(folder);
 
   std::printf("%-48s %9s %6s %6s %8s %8s %7s\n", "image", "size", "auto", "peer", "auto_ms", "peer_ms", "ratio");
   std::vector<Row> rows;
-  for (const fs::path& img : images) {
-    Row r;
-    r.name = img.stem().string();
-    r.multi = multi.count(r.name) > 0;
-    const cv::Mat truth = cv::imread((folder / (r.name + ".mask.png")).string(), cv::IMREAD_GRAYSCALE);
-    const fs::path ignore_path = folder / (r.name + ".ignore.png");
-    const cv::Mat ignore = fs::exists(ignore_path) ? cv::imread(ignore_path.string(), cv::IMREAD_GRAYSCALE) : cv::Mat();
-    const cv::Mat bgr = cv::imread(img.string(), cv::IMREAD_COLOR);
-    r.size = bgr.size();
-    // Ground truth that does not fit its picture is a broken folder, not a score of 0.
-    auto check_truth = [&](const cv::Mat& m, const std::string& file) {
-      std::error_code ignored;
-      if (bgr.empty()) {
-        std::cerr << "evaluate_extraction: cannot read " << img << "\n";
-        if (keep.empty()) fs::remove_all(scratch, ignored);
-        std::exit(3);
-      }
-      if (m.empty() || m.size() != bgr.size()) {
-        std::cerr << "evaluate_extraction: " << file
-                  << (m.empty() ? " cannot be read"
-                                : cv::format(" is %dx%d but its picture is %dx%d", m.cols, m.rows,
-                                             bgr.cols, bgr.rows))
-                  << "\n";
-        if (keep.empty()) fs::remove_all(scratch, ignored);
-        std::exit(3);
-      }
-    };
-    check_truth(truth, r.name + ".mask.png");
-    if (fs::exists(ignore_path)) check_truth(ignore, r.name + ".ignore.png");
-    const fs::path matte_path = scratch / (r.name + ".matte.png");
-    const fs::path report_path = scratch / (r.name + ".json");
-    std::error_code ec;
-    fs::remove(matte_path, ec);
-    const auto t0 = std::chrono::steady_clock::now();
-    std::vector<std::string> args = {cli, "extract", img.string(), "-o", matte_path.string(),
-                                     "--report", report_path.string(), "-q"};
-    if (!config.empty()) args.insert(args.end(), {"--config", config});
-    r.exit_code = run(args);
-    r.wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (r.exit_code == 0) {
-      const cv::Mat matte = cv::imread(matte_path.string(), cv::IMREAD_GRAYSCALE);
-      r.iou = iou(matte, truth, ignore);
-      std::ifstream in(report_path);
-      const nlohmann::json j = nlohmann::json::parse(in);
-      r.ms = j["timings_ms"]["extract"].get<double>();
-    } else {
-      r.iou = 0;  // no matte counts as an empty one
-      r.ms = r.wall_ms;
-    }
-    if (peer) {
-      std::vector<cv::Point> pts;
-      cv::findNonZero(truth >= 128, pts);
-      const cv::Rect box = cv::boundingRect(pts);
-      cv::Mat mask(bgr.size(), CV_8U, cv::Scalar(cv::GC_BGD)), bgd, fgd;
-      cv::theRNG().state = 1;
-      const auto t1 = std::chrono::steady_clock::now();
-      cv::grabCut(bgr, mask, box, bgd, fgd, 5, cv::GC_INIT_WITH_RECT);
-      r.peer_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
-      const cv::Mat fg = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);
-      r.peer_iou = iou(fg, truth, ignore);
-    }
-    std::printf("%-48s %4dx%-4d %6.3f %6s %8.0f %8s %7s%s%s\n", r.name.c_str(), r.size.width, r.size.height,
-                r.iou, peer ? cv::format("%.3f", r.peer_iou).c_str() : "-", r.ms,
-                peer ? cv::format("%.0f", r.peer_ms).c_str() : "-",
-                peer ? cv::format("%.3f", r.ms / r.peer_ms).c_str() : "-", r.multi ? "  MULTI-SUBJECT" : "",
-                r.exit_code ? cv::format("  (exit %d)", r.exit_code).c_str() : "");
-    std::fflush(stdout);
-    rows.push_back(r);
+  for (const fs::path& img : pictures_with_masks(folder, args.only)) {
+    rows.push_back(evaluate(folder, img, multi, args, scratch));
+    print_row(rows.back(), args.peer);
   }
   std::vector<Row> single, multis;
   for (const Row& r : rows) (r.multi ? multis : single).push_back(r);
   std::printf("\n");
-  summary("all", rows, peer);
+  summary("all", rows, args.peer);
   if (!multis.empty()) {
-    summary("single-subject", single, peer);
-    summary("MULTI-SUBJECT", multis, peer);
+    summary("single-subject", single, args.peer);
+    summary("MULTI-SUBJECT", multis, args.peer);
   }
-  if (keep.empty()) fs::remove_all(scratch);
+  if (args.keep.empty()) fs::remove_all(scratch);
   return 0;
 }

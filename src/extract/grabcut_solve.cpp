@@ -221,72 +221,141 @@ GrabCutPairs::GrabCutPairs(const cv::Mat& bgr)
   });
 }
 
-void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations, const GrabCutPairs* pairs,
-                   int start_step) {
-  CHARANIM_ASSERT(bgr.type() == CV_8UC3 && mask.type() == CV_8UC1 && mask.size() == bgr.size());
-  CHARANIM_ASSERT(iterations >= 1 && start_step >= 1);
-  const cv::Size size = bgr.size();
+namespace {
 
-  // The free pixels are the graph's nodes, in raster order.
-  cv::Mat node(size, CV_32S, cv::Scalar(-1));
-  std::vector<cv::Point> nodes;
-  for (int y = 0; y < size.height; ++y)
-    for (int x = 0; x < size.width; ++x)
+// The free pixels are the graph's nodes, in raster order: `index` maps a pixel to its node (−1:
+// definite), `at` a node to its pixel.
+struct FreeNodes {
+  cv::Mat index;
+  std::vector<cv::Point> at;
+};
+
+FreeNodes free_nodes(const cv::Mat& mask) {
+  FreeNodes n{cv::Mat(mask.size(), CV_32S, cv::Scalar(-1)), {}};
+  for (int y = 0; y < mask.rows; ++y)
+    for (int x = 0; x < mask.cols; ++x)
       if (is_free(mask.at<std::uint8_t>(y, x))) {
-        node.at<int>(y, x) = static_cast<int>(nodes.size());
-        nodes.emplace_back(x, y);
+        n.index.at<int>(y, x) = static_cast<int>(n.at.size());
+        n.at.emplace_back(x, y);
       }
-  const int n_nodes = static_cast<int>(nodes.size());
+  return n;
+}
 
-  // Each label's colour samples: every pixel, in raster order, as cv::grabCut takes them.
-  LabelSamples fg, bg;
-  auto gather = [&] {
-    fg.colour.clear();
-    bg.colour.clear();
-    for (int y = 0; y < size.height; ++y)
-      for (int x = 0; x < size.width; ++x) {
-        const cv::Vec3b c = bgr.at<cv::Vec3b>(y, x);
-        (is_character(mask.at<std::uint8_t>(y, x)) ? fg : bg).colour.emplace_back(c[0], c[1], c[2]);
-      }
-    if (fg.colour.empty() || bg.colour.empty()) {
-      throw Error(ErrorCode::nothing_to_animate,
-                  std::string("no character found: GrabCut has no ") +
-                      (fg.colour.empty() ? "character" : "background") + " pixel to learn from");
+// Each label's colour samples: every pixel, in raster order, as cv::grabCut takes them.
+void gather(const cv::Mat& bgr, const cv::Mat& mask, LabelSamples& fg, LabelSamples& bg) {
+  fg.colour.clear();
+  bg.colour.clear();
+  for (int y = 0; y < bgr.rows; ++y)
+    for (int x = 0; x < bgr.cols; ++x) {
+      const cv::Vec3b c = bgr.at<cv::Vec3b>(y, x);
+      (is_character(mask.at<std::uint8_t>(y, x)) ? fg : bg).colour.emplace_back(c[0], c[1], c[2]);
     }
-  };
-  gather();
+  if (fg.colour.empty() || bg.colour.empty()) {
+    throw Error(ErrorCode::nothing_to_animate,
+                std::string("no character found: GrabCut has no ") +
+                    (fg.colour.empty() ? "character" : "background") + " pixel to learn from");
+  }
+}
 
-  // The smoothness weights of each node's pairs with the free neighbours behind it (its edges,
-  // eq. 11; 0 beyond the picture), and the weights towards its definite neighbours, which join
-  // its terminal weights. A pair with a free neighbour ahead is that neighbour's edge.
+// The smoothness weights of each node's pairs with the free neighbours behind it (its edges,
+// eq. 11; 0 beyond the picture), and the weights towards its definite neighbours, which join
+// its terminal weights. A pair with a free neighbour ahead is that neighbour's edge.
+struct NodeWeights {
+  std::vector<std::array<double, 4>> smooth;
+  std::vector<std::array<double, 2>> fixed;  // towards source (character), sink
+};
+
+NodeWeights node_weights(const cv::Mat& bgr, const cv::Mat& mask, const FreeNodes& nodes,
+                         const GrabCutPairs* pairs) {
+  const cv::Size size = bgr.size();
   CHARANIM_ASSERT(!pairs || pairs->weights.size() == size);
   const double beta = pairs ? pairs->beta : contrast_beta(bgr);
-  std::vector<std::array<double, 4>> smooth(nodes.size());
-  std::vector<std::array<double, 2>> fixed(nodes.size());  // towards source (character), sink
-  cv::parallel_for_(cv::Range(0, n_nodes), [&](const cv::Range& r) {
+  NodeWeights nw{std::vector<std::array<double, 4>>(nodes.at.size()),
+                 std::vector<std::array<double, 2>>(nodes.at.size())};
+  cv::parallel_for_(cv::Range(0, static_cast<int>(nodes.at.size())), [&](const cv::Range& r) {
     for (int i = r.start; i < r.end; ++i) {
       const auto j = static_cast<std::size_t>(i);
-      const cv::Point p = nodes[j];
-      fixed[j] = {0.0, 0.0};
+      const cv::Point p = nodes.at[j];
+      nw.fixed[j] = {0.0, 0.0};
       for (int k = 0; k < 8; ++k) {
         const cv::Point q = p + kNeighbours[k];
         const bool inside = q.x >= 0 && q.y >= 0 && q.x < size.width && q.y < size.height;
-        const bool free_neighbour = inside && node.at<int>(q) >= 0;
+        const bool free_neighbour = inside && nodes.index.at<int>(q) >= 0;
         if (!inside || (k >= 4 && free_neighbour)) {
-          if (k < 4) smooth[j][static_cast<std::size_t>(k)] = 0.0;
+          if (k < 4) nw.smooth[j][static_cast<std::size_t>(k)] = 0.0;
           continue;
         }
         // The table holds each pair once, at the pixel ahead of it (‖z_m − z_n‖² is symmetric).
         const double w = pairs ? (k < 4 ? pairs->weights.at<cv::Vec4d>(p)[k]
                                         : pairs->weights.at<cv::Vec4d>(q)[k - 4])
                                : pair_weight(bgr, beta, p, k);
-        if (k < 4) smooth[j][static_cast<std::size_t>(k)] = w;
+        if (k < 4) nw.smooth[j][static_cast<std::size_t>(k)] = w;
         if (w == 0 || free_neighbour) continue;
         // A definite neighbour: labels unlike it cost the pair.
-        fixed[j][is_character(mask.at<std::uint8_t>(q)) ? 0 : 1] += w;
+        nw.fixed[j][is_character(mask.at<std::uint8_t>(q)) ? 0 : 1] += w;
       }
     }
   });
+  return nw;
+}
+
+// Data term: cutting the source link labels the pixel background, and costs −log p_bg.
+void data_terms(const cv::Mat& bgr, const FreeNodes& nodes, const NodeWeights& nw,
+                const LabelSamples& fg, const LabelSamples& bg,
+                std::vector<std::array<double, 2>>& terminal) {
+  cv::parallel_for_(cv::Range(0, static_cast<int>(nodes.at.size())), [&](const cv::Range& r) {
+    for (int i = r.start; i < r.end; ++i) {
+      const auto j = static_cast<std::size_t>(i);
+      const cv::Vec3b c8 = bgr.at<cv::Vec3b>(nodes.at[j]);
+      const cv::Vec3d c(c8[0], c8[1], c8[2]);
+      terminal[j] = {-std::log(std::max(bg.model.density(c), 1e-300)) + nw.fixed[j][0],
+                     -std::log(std::max(fg.model.density(c), 1e-300)) + nw.fixed[j][1]};
+    }
+  });
+}
+
+// The first iteration's graph, solved.
+std::unique_ptr<Graph> first_cut(const FreeNodes& nodes, const NodeWeights& nw,
+                                 const std::vector<std::array<double, 2>>& terminal) {
+  const int n_nodes = static_cast<int>(nodes.at.size());
+  auto graph = std::make_unique<Graph>(n_nodes, 4 * n_nodes, out_of_memory);
+  graph->add_node(n_nodes);
+  for (int i = 0; i < n_nodes; ++i) {
+    const auto j = static_cast<std::size_t>(i);
+    for (int k = 0; k < 4; ++k) {  // each pair of free neighbours once
+      if (nw.smooth[j][k] == 0) continue;
+      const int u = nodes.index.at<int>(nodes.at[j] + kNeighbours[k]);
+      if (u >= 0) graph->add_edge(i, u, nw.smooth[j][k], nw.smooth[j][k]);
+    }
+    graph->add_tweights(i, terminal[j][0], terminal[j][1]);
+  }
+  graph->maxflow();
+  return graph;
+}
+
+// A later iteration: only the terminal weights have changed; add the differences, mark the
+// nodes, and go on from the last flow and trees.
+void next_cut(Graph& graph, const std::vector<std::array<double, 2>>& terminal,
+              const std::vector<std::array<double, 2>>& previous) {
+  for (std::size_t j = 0; j < terminal.size(); ++j) {
+    const int i = static_cast<int>(j);
+    graph.add_tweights(i, terminal[j][0] - previous[j][0], terminal[j][1] - previous[j][1]);
+    graph.mark_node(i);
+  }
+  graph.maxflow(true);
+}
+
+}  // namespace
+
+void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations, const GrabCutPairs* pairs,
+                   int start_step) {
+  CHARANIM_ASSERT(bgr.type() == CV_8UC3 && mask.type() == CV_8UC1 && mask.size() == bgr.size());
+  CHARANIM_ASSERT(iterations >= 1 && start_step >= 1);
+  const FreeNodes nodes = free_nodes(mask);
+  const int n_nodes = static_cast<int>(nodes.at.size());
+  LabelSamples fg, bg;
+  gather(bgr, mask, fg, bg);
+  const NodeWeights nw = node_weights(bgr, mask, nodes, pairs);
 
   // GrabCut's order: the background's k-means first (drawn from cv::theRNG() even when nothing
   // is free, so that what the thread draws next is what it draws after cv::grabCut).
@@ -294,47 +363,17 @@ void grabcut_solve(const cv::Mat& bgr, cv::Mat& mask, int iterations, const Grab
   fg.start(start_step);
   if (n_nodes == 0) return;  // the labels are the mask's
   std::unique_ptr<Graph> graph;
-  std::vector<std::array<double, 2>> terminal(nodes.size()), previous;
+  std::vector<std::array<double, 2>> terminal(nodes.at.size()), previous;
   for (int iteration = 0; iteration < iterations; ++iteration) {
-    if (iteration > 0) gather();
+    if (iteration > 0) gather(bgr, mask, fg, bg);
     fg.refit();
     bg.refit();
-    // Data term: cutting the source link labels the pixel background, and costs −log p_bg.
-    cv::parallel_for_(cv::Range(0, n_nodes), [&](const cv::Range& r) {
-      for (int i = r.start; i < r.end; ++i) {
-        const auto j = static_cast<std::size_t>(i);
-        const cv::Vec3b c8 = bgr.at<cv::Vec3b>(nodes[j]);
-        const cv::Vec3d c(c8[0], c8[1], c8[2]);
-        terminal[j] = {-std::log(std::max(bg.model.density(c), 1e-300)) + fixed[j][0],
-                       -std::log(std::max(fg.model.density(c), 1e-300)) + fixed[j][1]};
-      }
-    });
-    if (!graph) {
-      graph = std::make_unique<Graph>(n_nodes, 4 * n_nodes, out_of_memory);
-      graph->add_node(n_nodes);
-      for (int i = 0; i < n_nodes; ++i) {
-        const auto j = static_cast<std::size_t>(i);
-        for (int k = 0; k < 4; ++k) {  // each pair of free neighbours once
-          if (smooth[j][k] == 0) continue;
-          const int u = node.at<int>(nodes[j] + kNeighbours[k]);
-          if (u >= 0) graph->add_edge(i, u, smooth[j][k], smooth[j][k]);
-        }
-        graph->add_tweights(i, terminal[j][0], terminal[j][1]);
-      }
-      graph->maxflow();
-    } else {
-      // Only the terminal weights have changed: add the differences, mark the nodes, and go on
-      // from the last flow and trees.
-      for (int i = 0; i < n_nodes; ++i) {
-        const auto j = static_cast<std::size_t>(i);
-        graph->add_tweights(i, terminal[j][0] - previous[j][0], terminal[j][1] - previous[j][1]);
-        graph->mark_node(i);
-      }
-      graph->maxflow(true);
-    }
+    data_terms(bgr, nodes, nw, fg, bg, terminal);
+    if (!graph) graph = first_cut(nodes, nw, terminal);
+    else next_cut(*graph, terminal, previous);
     previous = terminal;
     for (int i = 0; i < n_nodes; ++i)
-      mask.at<std::uint8_t>(nodes[static_cast<std::size_t>(i)]) =
+      mask.at<std::uint8_t>(nodes.at[static_cast<std::size_t>(i)]) =
           graph->what_segment(i) == Graph::SOURCE ? cv::GC_PR_FGD : cv::GC_PR_BGD;
   }
 }
