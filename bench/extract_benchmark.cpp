@@ -1,6 +1,6 @@
 // Extraction speed (METRICS.md "Extraction", "extract ms"): the whole automatic extraction stage
 // beside its peer, cv::grabCut given a box (5 iterations, GC_INIT_WITH_RECT), on the same real
-// pictures from ../shared/data/masks in the same run. Report the ratio of medians. BM_BandRefine
+// test pictures with true masks in the same run. Report the ratio of medians. BM_BandRefine
 // and BM_GrabCutOnBandBox time step 4's full-size band against cv::grabCut on the band's box;
 // BM_GrabCutSolve and BM_CvGrabCut time grabcut_solve against cv::grabCut on the same box
 // (3 iterations from the 3 % box at the box choice's 200 px, and at working_size's 320 px);
@@ -35,7 +35,7 @@ struct Picture {
   cv::Rect box;  // ground-truth box for the peer
 };
 
-// A fixed spread of sizes and contents (photos, dolls) from ../shared/data/masks.
+// A fixed spread of sizes and contents (photos, dolls) among the test pictures with masks.
 const std::vector<Picture>& pictures() {
   static const std::vector<Picture> all = [] {
     std::vector<Picture> out;

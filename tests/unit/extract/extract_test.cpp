@@ -186,7 +186,7 @@ TEST(Extract, DrawnCartoonIsFoundWhole) {
   EXPECT_LT(holes.alpha.at<std::uint8_t>(184, 269), 128);
 }
 
-// A picture of ../shared/data and its true mask (`name` without extension, `ext` the picture's).
+// A test picture and its true mask (`name` without extension, `ext` the picture's).
 struct Truth {
   cv::Mat picture, mask;
 };
@@ -199,7 +199,7 @@ Truth load_truth(const std::filesystem::path& data, const std::string& name,
   return t;
 }
 
-// Real pictures (../shared/data) where the box choice decides. A cartoon pasted in front of a
+// Real pictures where the box choice decides. A cartoon pasted in front of a
 // lit rock face: the regions take the rock in with the man. The box choice keeps a matte of him
 // alone, because the rock's colours, neither the frame's nor his and mostly away from him, are
 // not counted as his missing half (0.29 when they were).

@@ -306,7 +306,7 @@ TEST(GrabCutSolve, LabelsAreCvGrabCutsAfterOneAndAfterThreeIterations) {
 }
 
 // The same on real pictures at the box choice's size (200 px, the 3 % box, 3 iterations):
-// a painted sprite and a cartoon pasted on photos (JPEG, ../shared/data/composites), with the
+// a painted sprite and a cartoon pasted on photos (JPEG), with the
 // pair weights computed in the pass and shared.
 TEST(GrabCutSolve, LabelsAreCvGrabCutsOnRealPictures) {
   const std::filesystem::path folder = std::filesystem::path(CHARANIM_SHARED_DATA) / "composites";
