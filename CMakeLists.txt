@@ -29,7 +29,7 @@ target_include_directories(charanim PUBLIC
 target_link_libraries(charanim
   PUBLIC opencv_core opencv_imgproc Eigen3::Eigen
   PRIVATE opencv_imgcodecs opencv_photo opencv_video opencv_objdetect opencv_saliency opencv_ximgproc opencv_xphoto Ceres::ceres nlohmann_json::nlohmann_json
-          GIF::GIF ZLIB::ZLIB charanim_imagequant charanim_webp charanim_maxflow)
+          GIF::GIF ZLIB::ZLIB charanim_imagequant charanim_webp charanim_maxflow dlib::dlib)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(charanim PRIVATE -Wall -Wextra -Wpedantic)
 endif()

@@ -32,3 +32,6 @@ if(NOT TARGET charanim_ffmpeg)
   add_library(charanim_ffmpeg INTERFACE IMPORTED)
   target_link_libraries(charanim_ffmpeg INTERFACE PkgConfig::CHARANIM_FFMPEG)
 endif()
+# Faces: dlib's HOG face detector and 68-point shape predictor (libdlib-dev, a shared library that
+# brings its own BLAS / LAPACK / libpng / libjpeg links; the model file comes from libdlib-data).
+find_package(dlib 19.21 REQUIRED CONFIG)

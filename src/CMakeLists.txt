@@ -1,4 +1,4 @@
 # One subdirectory per pipeline stage; each adds its sources to the charanim target.
-foreach(stage core io extract contour correspond regression warp render pipeline)
+foreach(stage core io extract contour face correspond regression warp render pipeline)
   add_subdirectory(${stage})
 endforeach()

@@ -30,7 +30,7 @@ endif()
 
 add_executable(charanim_tests)
 target_sources(charanim_tests PRIVATE support/test_support.cpp support/bad_inputs.cpp)
-foreach(stage core io extract contour correspond regression warp render pipeline)
+foreach(stage core io extract contour face correspond regression warp render pipeline)
   add_subdirectory(unit/${stage})
 endforeach()
 add_subdirectory(e2e)

@@ -1,0 +1,1 @@
+target_sources(charanim PRIVATE landmarks.cpp)

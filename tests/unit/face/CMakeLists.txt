@@ -1,0 +1,1 @@
+target_sources(charanim_tests PRIVATE landmarks_test.cpp)
