@@ -63,3 +63,17 @@ d=$(mktemp -d) && "$1" -size 40x30 xc:red "$d/a.png" && "$1" -size 10x10 xc:whit
 grep -q '^evaluate_extraction: a.mask.png is 10x10 but its picture is 40x30$' "$d/err" && [ "$rc" = 3 ]; ok=$?
 cat "$d/err"; rm -rf "$d"; exit $ok]=] _ ${CHARANIM_TOOLS_CONVERT} $<TARGET_FILE:evaluate_extraction>)
 endif()
+
+# evaluate_faces: the face metrics of METRICS.md "Faces" on the rendered frames of
+# `charanim animate`, read by dlib's detector and 68-point predictor directly (not the library's
+# face stage, so that it stays an independent reader).
+add_executable(evaluate_faces evaluate_faces.cpp)
+target_link_libraries(evaluate_faces PRIVATE opencv_core opencv_imgproc opencv_imgcodecs
+                      nlohmann_json::nlohmann_json dlib::dlib)
+if(TARGET charanim_cli)
+  target_compile_definitions(evaluate_faces PRIVATE CHARANIM_CLI_PATH="$<TARGET_FILE:charanim_cli>")
+  add_dependencies(evaluate_faces charanim_cli)
+else()
+  target_compile_definitions(evaluate_faces PRIVATE CHARANIM_CLI_PATH="charanim")
+endif()
+set_target_properties(evaluate_faces PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/tools)
