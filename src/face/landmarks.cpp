@@ -167,6 +167,24 @@ bool better_face(const Face& a, const Face& b) {
   return a.box.x < b.box.x;
 }
 
+// The left–right pairs of the 68-point layout; labels not listed map to themselves.
+constexpr std::array<int, kFaceLandmarks> mirror_table() {
+  std::array<int, kFaceLandmarks> m{};
+  for (int i = 0; i < kFaceLandmarks; ++i) m[i] = i;
+  constexpr int pairs[][2] = {{0, 16},  {1, 15},  {2, 14},  {3, 13},  {4, 12},  {5, 11},
+                              {6, 10},  {7, 9},                                  // jaw
+                              {17, 26}, {18, 25}, {19, 24}, {20, 23}, {21, 22},  // brows
+                              {31, 35}, {32, 34},                                // nostrils
+                              {36, 45}, {37, 44}, {38, 43}, {39, 42}, {40, 47}, {41, 46},  // eyes
+                              {48, 54}, {49, 53}, {50, 52}, {55, 59}, {56, 58},  // outer lips
+                              {60, 64}, {61, 63}, {65, 67}};                     // inner lips
+  for (const auto& p : pairs) {
+    m[p[0]] = p[1];
+    m[p[1]] = p[0];
+  }
+  return m;
+}
+
 }  // namespace
 
 FaceModelHandle load_face_model(const std::string& path) {
@@ -229,23 +247,7 @@ double estimate_yaw(const FaceLandmarks& landmarks) {
 
 int mirror_label(int k) {
   CHARANIM_ASSERT(k >= 0 && k < kFaceLandmarks);
-  // Pairs of the iBUG 300-W layout under a left–right flip; labels not listed map to themselves.
-  static constexpr std::array<int, kFaceLandmarks> kMirror = [] {
-    std::array<int, kFaceLandmarks> m{};
-    for (int i = 0; i < kFaceLandmarks; ++i) m[i] = i;
-    constexpr int pairs[][2] = {{0, 16},  {1, 15},  {2, 14},  {3, 13},  {4, 12},  {5, 11},
-                                {6, 10},  {7, 9},                                  // jaw
-                                {17, 26}, {18, 25}, {19, 24}, {20, 23}, {21, 22},  // brows
-                                {31, 35}, {32, 34},                                // nostrils
-                                {36, 45}, {37, 44}, {38, 43}, {39, 42}, {40, 47}, {41, 46},  // eyes
-                                {48, 54}, {49, 53}, {50, 52}, {55, 59}, {56, 58},  // outer lips
-                                {60, 64}, {61, 63}, {65, 67}};                     // inner lips
-    for (const auto& p : pairs) {
-      m[p[0]] = p[1];
-      m[p[1]] = p[0];
-    }
-    return m;
-  }();
+  static constexpr std::array<int, kFaceLandmarks> kMirror = mirror_table();
   return kMirror[static_cast<std::size_t>(k)];
 }
 
