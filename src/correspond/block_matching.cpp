@@ -12,14 +12,7 @@
 namespace charanim {
 
 std::optional<std::string> BlockMatchOptions::validate() const {
-  return first_problem({check_range("appearance_weight", appearance_weight, 0.0, 1e6),
-                        check_range("structure_weight", structure_weight, 0.0, 1e6),
-                        check_range("path_weight", path_weight, 0.0, 1e6),
-                        check_range("crossing_penalty", crossing_penalty, 0.0, 1e9),
-                        check_range("unmatched_cost", unmatched_cost, 0.0, 1e9),
-                        check_range("part_diagonal", part_diagonal, 0.0, 1e9),
-                        check_range("orientation_weight", orientation_weight, 0.0, 1e9),
-                        check_range("candidates_per_block", candidates_per_block, 1, 64)});
+  return check_range("part_diagonal", part_diagonal, 0.0, 1e9);
 }
 
 bool segments_cross(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1, const Eigen::Vector2d& q0,
@@ -34,6 +27,18 @@ bool segments_cross(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1, const 
 
 namespace {
 
+// The weights of the assignment cost's terms (see the header), chosen so that no one term
+// dominates: descriptors have unit norm and paths are measured against the part's diagonal.
+constexpr double kAppearanceWeight = 1.0;  // descriptor distance
+constexpr double kStructureWeight = 1.0;   // mean relative change of pairwise offsets
+constexpr double kPathWeight = 0.5;        // path length / part diagonal
+constexpr double kCrossingPenalty = 10.0;  // per pair of crossing paths: practically forbidden
+constexpr double kUnmatchedCost = 1.0;     // an A block left unmatched
+constexpr double kOrientationWeight = 2.0;  // fraction of matched-block triangles that flip
+// B candidates kept per A block before the exhaustive search (the best by appearance + path):
+// keeps the search small when B lists many more blocks than A.
+constexpr int kCandidatesPerBlock = 4;
+
 struct Option {
   int b = -1;  // canonical B index, −1 = unmatched
   double unary = 0;
@@ -44,8 +49,8 @@ struct Option {
 class Search {
  public:
   Search(const std::vector<FeatureBlock>& a, const std::vector<Eigen::Vector2d>& pb,
-         std::vector<std::vector<Option>> options, const BlockMatchOptions& o)
-      : a_(a), pb_(pb), options_(std::move(options)), o_(o), n_(static_cast<int>(a.size())) {
+         std::vector<std::vector<Option>> options)
+      : a_(a), pb_(pb), options_(std::move(options)), n_(static_cast<int>(a.size())) {
     // Lower bound on the unary cost still to come after block i.
     rest_.assign(n_ + 1, 0.0);
     for (int i = n_ - 1; i >= 0; --i) {
@@ -118,7 +123,7 @@ class Search {
   void visit(int i, double partial) {
     if (partial + rest_[i] >= best_) return;  // every remaining term is ≥ 0
     if (i == n_) {
-      const double cost = partial + o_.structure_weight * structure() + o_.orientation_weight * flips();
+      const double cost = partial + kStructureWeight * structure() + kOrientationWeight * flips();
       if (cost < best_) {
         best_ = cost;
         best_choice_ = choice_;
@@ -137,7 +142,7 @@ class Search {
         }
         used_[op.b] = true;
       }
-      visit(i + 1, partial + op.unary + o_.crossing_penalty * added);
+      visit(i + 1, partial + op.unary + kCrossingPenalty * added);
       if (op.b >= 0) used_[op.b] = false;
     }
   }
@@ -145,7 +150,6 @@ class Search {
   const std::vector<FeatureBlock>& a_;
   const std::vector<Eigen::Vector2d>& pb_;
   std::vector<std::vector<Option>> options_;
-  const BlockMatchOptions& o_;
   int n_;
   std::vector<double> rest_;
   std::vector<int> choice_, best_choice_;
@@ -202,21 +206,20 @@ BlockMatching match_blocks(const std::vector<FeatureBlock>& a, const std::vector
           op.mirrored = true;
         }
       }
-      op.unary = options.appearance_weight * op.appearance +
-                 options.path_weight * (bj.position - a[i].position).norm() / diagonal;
+      op.unary = kAppearanceWeight * op.appearance +
+                 kPathWeight * (bj.position - a[i].position).norm() / diagonal;
       all.push_back(op);
     }
     std::stable_sort(all.begin(), all.end(),
                      [](const Option& x, const Option& y) { return x.unary < y.unary; });
-    if (static_cast<int>(all.size()) > options.candidates_per_block)
-      all.resize(options.candidates_per_block);
+    if (static_cast<int>(all.size()) > kCandidatesPerBlock) all.resize(kCandidatesPerBlock);
     Option none;
-    none.unary = options.unmatched_cost;
+    none.unary = kUnmatchedCost;
     all.push_back(none);
     per_block[i] = std::move(all);
   }
 
-  Search search(a, pb, std::move(per_block), options);
+  Search search(a, pb, std::move(per_block));
   search.run();
   result.cost = search.best_cost();
   for (std::size_t i = 0; i < a.size(); ++i) {

@@ -16,25 +16,9 @@
 namespace charanim {
 
 std::optional<std::string> CorrespondOptions::validate() const {
-  return first_problem({check_range("spacing", spacing, 0.5, 100.0),
-                        check_range("min_samples", min_samples, 8, 100000),
-                        check_range("max_samples", max_samples, min_samples, 100000),
-                        check_range("smoothing_radius", smoothing_radius, 0, 50),
-                        check_range("min_region_perimeter", min_region_perimeter, 0.0, 1e6),
-                        blocks.validate(), matching.validate(),
-                        check_range("max_block_rotation", max_block_rotation, 0.0, M_PI),
+  return first_problem({check_range("spacing", spacing, 0.5, 100.0), blocks.validate(),
                         check_range("block_weight", block_weight, 0.0, 100.0),
-                        check_range("flow_step", flow_step, 1, 256),
-                        check_range("flow_consistency_px", flow_consistency_px, 0.0, 100.0),
-                        check_range("flow_weight", flow_weight, 0.0, 100.0),
-                        check_range("flow_block_clearance", flow_block_clearance, 0.0, 10.0),
-                        check_range("prealign_sigma", prealign_sigma, 0.01, 2.0),
-                        check_range("interior_margin", interior_margin, 0.0, 0.5),
-                        check_range("ring_distance", ring_distance, 0.0, 2.0),
-                        check_range("ring_spacing", ring_spacing, 1.0, 1000.0),
-                        check_range("ring_weight", ring_weight, 0.0, 100.0),
-                        check_range("still_spacing", still_spacing, 1.0, 1000.0),
-                        check_range("still_weight", still_weight, 0.0, 100.0)});
+                        check_range("flow_weight", flow_weight, 0.0, 100.0)});
 }
 
 const char* to_string(AnchorSource s) {
@@ -280,24 +264,33 @@ Eigen::Vector2d nearest_on_closed(const Contour& c, const Eigen::Vector2d& q) {
   return best;
 }
 
+// Calls found(i, j) for every pair i < j of the n straight paths from(i) → to(i) that cross
+// (proper intersections); a path shorter than 1e-3 px crosses nothing.
+template <class From, class To, class Found>
+void for_each_crossing(std::size_t n, const From& from, const To& to, const Found& found) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d a0 = from(i), a1 = to(i);
+    if ((a1 - a0).squaredNorm() < 1e-6) continue;
+    const Eigen::Vector2d lo_i = a0.cwiseMin(a1), hi_i = a0.cwiseMax(a1);
+    for (std::size_t j = i + 1; j < n; ++j) {
+      const Eigen::Vector2d b0 = from(j), b1 = to(j);
+      const Eigen::Vector2d lo_j = b0.cwiseMin(b1), hi_j = b0.cwiseMax(b1);
+      if ((lo_i.array() > hi_j.array()).any() || (lo_j.array() > hi_i.array()).any()) continue;
+      if (segments_cross(a0, a1, b0, b1)) found(i, j);
+    }
+  }
+}
+
 // Removes anchors whose paths cross others, the most-crossing first, until none cross.
 int remove_crossings(AnchorList& list) {
   const std::size_t n = list.size();
   std::vector<std::vector<int>> crosses(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    if ((list.to[i] - list.from[i]).squaredNorm() < 1e-6) continue;
-    const Eigen::Vector2d lo_i = list.from[i].cwiseMin(list.to[i]),
-                          hi_i = list.from[i].cwiseMax(list.to[i]);
-    for (std::size_t j = i + 1; j < n; ++j) {
-      const Eigen::Vector2d lo_j = list.from[j].cwiseMin(list.to[j]),
-                            hi_j = list.from[j].cwiseMax(list.to[j]);
-      if ((lo_i.array() > hi_j.array()).any() || (lo_j.array() > hi_i.array()).any()) continue;
-      if (segments_cross(list.from[i], list.to[i], list.from[j], list.to[j])) {
+  for_each_crossing(
+      n, [&](std::size_t i) { return list.from[i]; }, [&](std::size_t i) { return list.to[i]; },
+      [&](std::size_t i, std::size_t j) {
         crosses[i].push_back(static_cast<int>(j));
         crosses[j].push_back(static_cast<int>(i));
-      }
-    }
-  }
+      });
   std::vector<int> count(n);
   for (std::size_t i = 0; i < n; ++i) count[i] = static_cast<int>(crosses[i].size());
   std::vector<bool> removed(n, false);
@@ -333,9 +326,9 @@ struct CoarseField {
   cv::Mat inverse;  // e: B → A is z ↦ z + e(z)
 };
 
-// exp(sign · v) of a grid velocity (node (i, j) at pixel (j·step, i·step)) as a displacement on
-// the same grid.
-cv::Mat exponential(const cv::Mat& velocity, int step, double sign) {
+// exp(v) of a grid velocity (node (i, j) at pixel (j·step, i·step)) as a displacement on the
+// same grid.
+cv::Mat exponential(const cv::Mat& velocity, int step) {
   double largest = 0;  // spectral norm of ∇v, forward differences
   for (int gy = 0; gy + 1 < velocity.rows; ++gy) {
     for (int gx = 0; gx + 1 < velocity.cols; ++gx) {
@@ -349,7 +342,7 @@ cv::Mat exponential(const cv::Mat& velocity, int step, double sign) {
   }
   int k = 0;
   while (largest / std::ldexp(1.0, k) > 0.25 && k < 16) ++k;
-  cv::Mat u = velocity * (sign / std::ldexp(1.0, k));
+  cv::Mat u = velocity * (1.0 / std::ldexp(1.0, k));
   for (int i = 0; i < k; ++i) {  // u ← u + u ∘ (x + u): φ ← φ ∘ φ
     cv::Mat next(u.size(), CV_32FC2);
     for (int gy = 0; gy < u.rows; ++gy) {
@@ -422,37 +415,6 @@ cv::Mat premultiplied(const cv::Mat& grey, const cv::Mat& alpha, double scale) {
   return p;
 }
 
-// How badly B pulled back by the grid displacement `u` (full-size pixels, step `step`) overlays
-// A: mean |p_A(x) − p_B(x + u(x))| of the premultiplied luminance over A's character, at the
-// small scale of `pa`, `pb` (`scale` × full size), `inside` = A's alpha ≥ 128 there. This is
-// what a cross-dissolve of A with the pre-aligned B would show (METRICS.md ghosting).
-double overlay_cost(const cv::Mat& u, int step, const cv::Mat& pa, const cv::Mat& pb,
-                    const cv::Mat& inside, double scale) {
-  double sum = 0;
-  int n = 0;
-  for (int y = 0; y < pa.rows; ++y) {
-    for (int x = 0; x < pa.cols; ++x) {
-      if (!inside.at<std::uint8_t>(y, x)) continue;
-      const float fx = static_cast<float>((x + 0.5) / scale - 0.5),
-                  fy = static_cast<float>((y + 0.5) / scale - 0.5);
-      const cv::Vec2f d = u.empty() ? cv::Vec2f(0, 0) : sample_field(u, fx / step, fy / step);
-      const float bx = static_cast<float>((fx + d[0] + 0.5) * scale - 0.5),
-                  by = static_cast<float>((fy + d[1] + 0.5) * scale - 0.5);
-      float b = 0;
-      if (bx >= 0 && by >= 0 && bx <= pb.cols - 1 && by <= pb.rows - 1) {
-        const int x0 = std::min(static_cast<int>(bx), pb.cols - 2),
-                  y0 = std::min(static_cast<int>(by), pb.rows - 2);
-        const float ax = bx - x0, ay = by - y0;
-        b = (pb.at<float>(y0, x0) * (1 - ax) + pb.at<float>(y0, x0 + 1) * ax) * (1 - ay) +
-            (pb.at<float>(y0 + 1, x0) * (1 - ax) + pb.at<float>(y0 + 1, x0 + 1) * ax) * ay;
-      }
-      sum += std::abs(pa.at<float>(y, x) - b);
-      ++n;
-    }
-  }
-  return n > 0 ? sum / n : 0.0;
-}
-
 // Makes field.inverse exact to a small fraction of a pixel by a few Newton steps on
 // z = y + d(y) from its current guess, so that the forward–backward check on the composed flows
 // measures DIS, not the inversion.
@@ -495,118 +457,32 @@ CoarseField with_inverse(const cv::Mat& forward) {
   return field;
 }
 
-// Mirror poses, the first guess of the pre-alignment for large moves: the silhouette's best
-// sliding, as a full-size displacement (empty when none overlays B on A better than the
-// identity). Candidates: A's silhouette paired with B's at every cyclic shift of their
-// arc-length samples (same direction of travel, so none reverses the silhouette), and the
-// order-preserving DTW partners; each fitted as a smooth fold-free map (above) and judged by how
-// well it overlays B on A, coarse to fine over the shift (coarse steps, then finer around the
-// best). Partners of samples outside a non-whole part stay put.
-cv::Mat silhouette_sliding(const KeyPoses& poses, const cv::Mat& grey_a, const cv::Mat& grey_b,
-                           const Contour& sil_a, const Contour& sil_b, const std::vector<int>& dtw,
-                           double sigma) {
-  const cv::Size size = grey_a.size();
-  const int n = static_cast<int>(sil_a.rows());
-  const int every = std::max(1, n / 200);  // the search fits to at most ~200 partners
-  auto partners = [&](int shift, int sub) {
-    std::pair<std::vector<Eigen::Vector2d>, std::vector<Eigen::Vector2d>> out;
-    for (int i = 0; i < n; i += sub) {
-      const Eigen::Vector2d a = sil_a.row(i).transpose();
-      const bool still = poses.part.kind != "whole" && at_or_zero(poses.part.mask, a) == 0;
-      const int j = shift < 0 ? dtw[static_cast<std::size_t>(i)] : (i + shift) % n;
-      out.first.push_back(a);
-      out.second.push_back(still ? a : Eigen::Vector2d(sil_b.row(j).transpose()));
-    }
-    return out;
-  };
-  const double scale = std::min(1.0, 128.0 / std::max(size.width, size.height));
-  const cv::Mat pa = premultiplied(grey_a, poses.a.alpha, scale),
-                pb = premultiplied(grey_b, poses.b.alpha, scale);
-  cv::Mat small_alpha;
-  cv::resize(poses.a.alpha, small_alpha, pa.size(), 0, 0, cv::INTER_AREA);
-  const cv::Mat inside = small_alpha >= 128;
-  const int search_step = std::max(2, static_cast<int>(sigma / 2));
-  auto cost_of = [&](int shift) {
-    const auto [from, to] = partners(shift, every);
-    return overlay_cost(
-        exponential(fitted_velocity(from, to, size, sigma, search_step), search_step, 1.0),
-        search_step, pa, pb, inside, scale);
-  };
-  const double identity = overlay_cost(cv::Mat(), 1, pa, pb, inside, scale);
-  int best = -1;
-  double best_cost = cost_of(-1);
-  const int coarse_step = std::max(1, n / 24);
-  int best_shift = 0;
-  double best_shift_cost = std::numeric_limits<double>::infinity();
-  for (int s = 0; s < n; s += coarse_step) {
-    const double c = cost_of(s);
-    if (c < best_shift_cost) {
-      best_shift_cost = c;
-      best_shift = s;
-    }
-  }
-  const int fine_step = std::max(1, coarse_step / 4);
-  const int centre = best_shift;
-  for (int k = -coarse_step + fine_step; k < coarse_step; k += fine_step) {
-    if (k == 0) continue;
-    const int s = ((centre + k) % n + n) % n;
-    const double c = cost_of(s);
-    if (c < best_shift_cost) {
-      best_shift_cost = c;
-      best_shift = s;
-    }
-  }
-  if (best_shift_cost < best_cost) {
-    best_cost = best_shift_cost;
-    best = best_shift;
-  }
-  if (best_cost >= identity) return {};
-  const int step = std::max(2, static_cast<int>(sigma / 4));
-  const auto [from, to] = partners(best, 1);
-  return upsampled(exponential(fitted_velocity(from, to, size, sigma, step), step, 1.0), step,
-                   size);
+// The part's inside in a pose, at least `reach` from its edge; within the silhouette's outer
+// outline, so that a hole is still inside.
+cv::Mat part_inside(const cv::Mat& part_mask, const cv::Mat& alpha, double reach) {
+  cv::Mat part = (part_mask >= 128) & filled_silhouette(alpha), padded, depth;
+  cv::copyMakeBorder(part, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::distanceTransform(padded, depth, cv::DIST_L2, 3);
+  return cv::Mat(depth(cv::Rect(1, 1, alpha.cols, alpha.rows)) >= reach);
 }
 
-// Mirror poses, a pre-alignment for features that slide across the part under the mirror: a
-// face turned to one side has, in its mirror, its eyes, nose and mouth where the other side's
-// were, while the outline of the head hardly changes, so the twin of each feature is on the
-// wrong side (pairing them folds the field) and the nearest look-alike is the wrong feature.
-// The layout of the inside as a whole is what moves: the translation t that best lays B's inner
-// detail on A's (the correlation of |p − G_3 ∗ p|, p the premultiplied luminance, over the
-// part's inside at least `margin` from its edge, at most 160 px across), searched over
-// horizontal moves up to half the part's width and small vertical ones. The map moves that
-// inside by t and holds the silhouette on its order-preserving partners, fitted as a smooth
-// fold-free map like the sliding above (where the two disagree it squeezes instead of folding).
-// Empty when the best t is no move.
-cv::Mat interior_shift(const KeyPoses& poses, const cv::Mat& grey_a, const cv::Mat& grey_b,
-                       const Contour& sil_a, const Contour& sil_b, const std::vector<int>& dtw,
-                       double sigma, double margin) {
-  const cv::Size size = grey_a.size();
-  const cv::Rect box = poses.part.box;
-  const double scale = std::min(1.0, 160.0 / std::max(box.width, box.height));
-  auto inside_of = [&](const cv::Mat& alpha, double reach) {  // the part's inside, `reach` deep
-    // Within the silhouette's outer outline: a hole is still inside.
-    cv::Mat part = (poses.part.mask >= 128) & filled_silhouette(alpha), padded, depth;
-    cv::copyMakeBorder(part, padded, 1, 1, 1, 1, cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::distanceTransform(padded, depth, cv::DIST_L2, 3);
-    return cv::Mat(depth(cv::Rect(1, 1, size.width, size.height)) >= reach);
-  };
-  auto detail = [&](const cv::Mat& grey, const cv::Mat& alpha, const cv::Mat& inside) {
-    cv::Mat p = premultiplied(grey, alpha, scale), blurred, in;
-    cv::GaussianBlur(p, blurred, cv::Size(), 3.0);
-    cv::resize(inside, in, p.size(), 0, 0, cv::INTER_NEAREST);
-    cv::Mat d = cv::abs(p - blurred), out = cv::Mat::zeros(p.size(), CV_32F);
-    d.copyTo(out, in);
-    return out;
-  };
-  const cv::Mat inner_a = inside_of(poses.a.alpha, margin);
-  const cv::Mat da = detail(grey_a, poses.a.alpha, inner_a);
-  const cv::Mat db = detail(grey_b, poses.b.alpha, inside_of(poses.b.alpha, margin));
-  if (cv::countNonZero(da) == 0 || cv::countNonZero(db) == 0) return {};
-  const int reach_x = static_cast<int>(0.5 * box.width * scale),
-            reach_y = static_cast<int>(0.1 * box.height * scale);
-  // score(t) = Σ_x da(x) · db(x + t), B's detail zero outside the picture: the correlation
-  // of da over B padded by the reach (cv::matchTemplate, TM_CCORR).
+// The inner detail |p − G_3 ∗ p| of the premultiplied luminance p at `scale`, zero outside
+// `inside`.
+cv::Mat inner_detail(const cv::Mat& grey, const cv::Mat& alpha, const cv::Mat& inside,
+                     double scale) {
+  cv::Mat p = premultiplied(grey, alpha, scale), blurred, in;
+  cv::GaussianBlur(p, blurred, cv::Size(), 3.0);
+  cv::resize(inside, in, p.size(), 0, 0, cv::INTER_NEAREST);
+  cv::Mat d = cv::abs(p - blurred), out = cv::Mat::zeros(p.size(), CV_32F);
+  d.copyTo(out, in);
+  return out;
+}
+
+// The move t (in the detail maps' pixels) that maximises Σ_x da(x) · db(x + t) over
+// |t_x| ≤ reach_x, |t_y| ≤ reach_y, B's detail zero outside the picture: the correlation of da
+// over B padded by the reach (cv::matchTemplate, TM_CCORR). Ties (to float rounding) go to the
+// shorter move.
+cv::Point best_layout_move(const cv::Mat& da, const cv::Mat& db, int reach_x, int reach_y) {
   cv::Mat padded_b, scores;
   cv::copyMakeBorder(db, padded_b, reach_y, reach_y, reach_x, reach_x, cv::BORDER_CONSTANT,
                      cv::Scalar(0));
@@ -616,16 +492,21 @@ cv::Mat interior_shift(const KeyPoses& poses, const cv::Mat& grey_a, const cv::M
   for (int ty = -reach_y; ty <= reach_y; ++ty)
     for (int tx = -reach_x; tx <= reach_x; ++tx) {
       const double score = scores.at<float>(ty + reach_y, tx + reach_x);
-      // Ties (to float rounding) go to the shorter move.
       if (score > best_score * (1 + 1e-5) ||
           (score >= best_score * (1 - 1e-5) && std::hypot(tx, ty) < std::hypot(best.x, best.y))) {
         best_score = std::max(best_score, score);
         best = cv::Point(tx, ty);
       }
     }
-  const Eigen::Vector2d t(best.x / scale, best.y / scale);
-  if (t.norm() < 2) return {};
-  // Partners: silhouette samples (in the part) to theirs; a grid over the inside to itself + t.
+  return best;
+}
+
+// The smooth fold-free map that holds the silhouette samples (in the part) on their partners and
+// moves a grid over `inner_a` by t, as a full-size displacement.
+cv::Mat layout_shift_map(const KeyPoses& poses, const Contour& sil_a, const Contour& sil_b,
+                         const std::vector<int>& dtw, const cv::Mat& inner_a,
+                         const Eigen::Vector2d& t, double sigma) {
+  const cv::Rect box = poses.part.box;
   std::vector<Eigen::Vector2d> from, to;
   const int n = static_cast<int>(sil_a.rows());
   for (int i = 0; i < n; i += std::max(1, n / 160)) {
@@ -642,117 +523,36 @@ cv::Mat interior_shift(const KeyPoses& poses, const cv::Mat& grey_a, const cv::M
         from.emplace_back(x, y);
         to.push_back(from.back() + t);
       }
+  const cv::Size size = inner_a.size();
   const int step = std::max(2, static_cast<int>(sigma / 4));
-  return upsampled(exponential(fitted_velocity(from, to, size, sigma, step), step, 1.0), step,
-                   size);
+  return upsampled(exponential(fitted_velocity(from, to, size, sigma, step), step), step, size);
 }
 
-// Spatial gradient of a CV_32F picture (central differences), as CV_32FC2.
-cv::Mat gradient(const cv::Mat& p) {
-  cv::Mat gx, gy, g;
-  cv::Sobel(p, gx, CV_32F, 1, 0, 1, 0.5);
-  cv::Sobel(p, gy, CV_32F, 0, 1, 1, 0.5);
-  cv::merge(std::vector<cv::Mat>{gx, gy}, g);
-  return g;
-}
-
-// `p` pulled back by the displacement d: out(x) = p(x + d(x)).
-cv::Mat pulled_back(const cv::Mat& p, const cv::Mat& d) {
-  cv::Mat map(d.size(), CV_32FC2), out;
-  for (int y = 0; y < d.rows; ++y)
-    for (int x = 0; x < d.cols; ++x)
-      map.at<cv::Vec2f>(y, x) =
-          d.at<cv::Vec2f>(y, x) + cv::Vec2f(static_cast<float>(x), static_cast<float>(y));
-  cv::remap(p, out, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
-  return out;
-}
-
-// Smallest Jacobian determinant of x ↦ x + d(x) (central differences) where `where` ≠ 0.
-double smallest_jacobian(const cv::Mat& d, const cv::Mat& where) {
-  double lowest = std::numeric_limits<double>::infinity();
-  for (int y = 1; y + 1 < d.rows; ++y)
-    for (int x = 1; x + 1 < d.cols; ++x) {
-      if (!where.at<std::uint8_t>(y, x)) continue;
-      const cv::Vec2f dx = (d.at<cv::Vec2f>(y, x + 1) - d.at<cv::Vec2f>(y, x - 1)) * 0.5f;
-      const cv::Vec2f dy = (d.at<cv::Vec2f>(y + 1, x) - d.at<cv::Vec2f>(y - 1, x)) * 0.5f;
-      lowest = std::min(lowest, static_cast<double>((1 + dx[0]) * (1 + dy[1]) - dy[0] * dx[1]));
-    }
-  return lowest;
-}
-
-// Mirror poses, coarse level by appearance: diffeomorphic demons (Thirion's force, each update
-// smoothed by a Gaussian of width `sigma` and composed, Vercauteren et al. 2009) on the
-// premultiplied luminance, coarse to fine on a small pyramid (longest side 64, 128, 256 px),
-// from `start` (a full-size displacement, or empty for the identity): B(x + d(x)) ≈ A(x) with
-// a smooth d. Each update moves at most half a pixel before smoothing, so each step is close to
-// the identity and the composition stays orientation-preserving; a final Jacobian check on and
-// around A's character turns away any fold that remains (DESIGN "Orientation must be kept").
-// Kept only when it overlays B on A clearly better than the identity (mean |p_A − p_B ∘ φ|
-// at most 90 % of the identity's, returned in `cost`; otherwise empty and +∞).
-CoarseField demons_prealignment(const KeyPoses& poses, const cv::Mat& grey_a, const cv::Mat& grey_b,
-                                double sigma, const cv::Mat& start, double* cost) {
-  *cost = std::numeric_limits<double>::infinity();
-  const cv::Size size = grey_a.size();
-  const int longest = std::max(size.width, size.height);
-  cv::Mat d;  // displacement at the current level, in its pixels
-  double scale = 1;
-  if (!start.empty()) d = start.clone();  // full-size pixels (scale 1), resized below
-  for (const int side : {64, 128, 256}) {
-    const double level_scale = std::min(1.0, static_cast<double>(side) / longest);
-    const cv::Mat pa = premultiplied(grey_a, poses.a.alpha, level_scale);
-    const cv::Mat pb = premultiplied(grey_b, poses.b.alpha, level_scale);
-    if (d.empty()) {
-      d = cv::Mat::zeros(pa.size(), CV_32FC2);
-    } else {
-      cv::resize(d, d, pa.size(), 0, 0, cv::INTER_LINEAR);
-      d *= level_scale / scale;
-    }
-    scale = level_scale;
-    const double smooth = std::max(1.0, sigma * scale);  // the update's Gaussian, level pixels
-    const cv::Mat ga = gradient(pa);
-    const int iterations = side == 64 ? 80 : side == 128 ? 40 : 20;
-    for (int it = 0; it < iterations; ++it) {
-      const cv::Mat wb = pulled_back(pb, d);
-      const cv::Mat gb = gradient(wb);
-      cv::Mat u(d.size(), CV_32FC2);
-      for (int y = 0; y < d.rows; ++y)
-        for (int x = 0; x < d.cols; ++x) {
-          const float diff = pa.at<float>(y, x) - wb.at<float>(y, x);
-          const cv::Vec2f g = (ga.at<cv::Vec2f>(y, x) + gb.at<cv::Vec2f>(y, x)) * 0.5f;
-          const float denom = g.dot(g) + diff * diff + 1e-3f;
-          cv::Vec2f step = g * (diff / denom);
-          const float len = std::hypot(step[0], step[1]);
-          if (len > 0.5f) step *= 0.5f / len;
-          u.at<cv::Vec2f>(y, x) = step;
-        }
-      cv::GaussianBlur(u, u, cv::Size(), smooth);
-      // φ ← φ ∘ (x + u): d(x) ← u(x) + d(x + u(x)).
-      cv::Mat next(d.size(), CV_32FC2);
-      for (int y = 0; y < d.rows; ++y)
-        for (int x = 0; x < d.cols; ++x) {
-          const cv::Vec2f step = u.at<cv::Vec2f>(y, x);
-          next.at<cv::Vec2f>(y, x) = step + sample_field(d, x + step[0], y + step[1]);
-        }
-      d = next;
-    }
-  }
-  // Judge at the finest level: mean |p_A − p_B ∘ φ| over A's character against the identity's.
-  const cv::Mat pa = premultiplied(grey_a, poses.a.alpha, scale);
-  const cv::Mat pb = premultiplied(grey_b, poses.b.alpha, scale);
-  cv::Mat small_alpha;
-  cv::resize(poses.a.alpha, small_alpha, pa.size(), 0, 0, cv::INTER_AREA);
-  const cv::Mat inside = small_alpha >= 128;
-  const double identity = cv::mean(cv::abs(pa - pb), inside)[0];
-  const double aligned = cv::mean(cv::abs(pa - pulled_back(pb, d)), inside)[0];
-  // Folds matter where anchors are taken: on A's character, a margin around it included.
-  cv::Mat near;
-  cv::dilate(inside, near, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
-  const double jacobian = smallest_jacobian(d, near);
-  if (!(aligned < 0.9 * identity) || !(jacobian > 0.1)) return {};
-  *cost = aligned;
-  cv::Mat forward;
-  cv::resize(d, forward, size, 0, 0, cv::INTER_LINEAR);
-  return with_inverse(forward * (1.0 / scale));
+// Mirror poses, a pre-alignment for features that slide across the part under the mirror: a
+// face turned to one side has, in its mirror, its eyes, nose and mouth where the other side's
+// were, while the outline of the head hardly changes, so the twin of each feature is on the
+// wrong side (pairing them folds the field) and the nearest look-alike is the wrong feature.
+// The layout of the inside as a whole is what moves: the translation t that best lays B's inner
+// detail on A's (over the part's inside at least `margin` from its edge, at most 160 px across),
+// searched over horizontal moves up to half the part's width and small vertical ones. The map
+// moves that inside by t and holds the silhouette on its order-preserving partners, fitted as a
+// smooth fold-free map (where the two disagree it squeezes instead of folding). Empty when the
+// best t is no move.
+cv::Mat interior_shift(const KeyPoses& poses, const cv::Mat& grey_a, const cv::Mat& grey_b,
+                       const Contour& sil_a, const Contour& sil_b, const std::vector<int>& dtw,
+                       double sigma, double margin) {
+  const cv::Rect box = poses.part.box;
+  const double scale = std::min(1.0, 160.0 / std::max(box.width, box.height));
+  const cv::Mat inner_a = part_inside(poses.part.mask, poses.a.alpha, margin);
+  const cv::Mat da = inner_detail(grey_a, poses.a.alpha, inner_a, scale);
+  const cv::Mat db = inner_detail(grey_b, poses.b.alpha,
+                                  part_inside(poses.part.mask, poses.b.alpha, margin), scale);
+  if (cv::countNonZero(da) == 0 || cv::countNonZero(db) == 0) return {};
+  const cv::Point best = best_layout_move(da, db, static_cast<int>(0.5 * box.width * scale),
+                                          static_cast<int>(0.1 * box.height * scale));
+  const Eigen::Vector2d t(best.x / scale, best.y / scale);
+  if (t.norm() < 2) return {};
+  return layout_shift_map(poses, sil_a, sil_b, dtw, inner_a, t, sigma);
 }
 
 // p + F(p) when the forward flow F and the backward flow G agree there (|F(p) + G(p + F(p))| ≤
@@ -828,44 +628,76 @@ void dense_registration(const cv::Mat& grey_a, const cv::Mat& grey_b, const Coar
 
 long long count_crossing_paths(const Anchors& anchors) {
   long long crossings = 0;
-  const Eigen::Index n = anchors.size();
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const Eigen::Vector2d a0 = anchors.from.row(i), a1 = anchors.to.row(i);
-    if ((a1 - a0).squaredNorm() < 1e-6) continue;
-    const Eigen::Vector2d lo_i = a0.cwiseMin(a1), hi_i = a0.cwiseMax(a1);
-    for (Eigen::Index j = i + 1; j < n; ++j) {
-      const Eigen::Vector2d b0 = anchors.from.row(j), b1 = anchors.to.row(j);
-      const Eigen::Vector2d lo_j = b0.cwiseMin(b1), hi_j = b0.cwiseMax(b1);
-      if ((lo_i.array() > hi_j.array()).any() || (lo_j.array() > hi_i.array()).any()) continue;
-      if (segments_cross(a0, a1, b0, b1)) ++crossings;
-    }
-  }
+  const auto row = [](const Eigen::MatrixX2d& m) {
+    return [&m](std::size_t i) -> Eigen::Vector2d {
+      return m.row(static_cast<Eigen::Index>(i)).transpose();
+    };
+  };
+  for_each_crossing(static_cast<std::size_t>(anchors.size()), row(anchors.from), row(anchors.to),
+                    [&](std::size_t, std::size_t) { ++crossings; });
   return crossings;
 }
 
-Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const cv::Mat& regions_b,
-                          const CorrespondOptions& options) {
-  ensure_valid(options);
-  const bool mirror = poses.kind == KeyPoseKind::mirror;
-  const cv::Size size = poses.a.alpha.size();
-  Correspondence result;
-  AnchorList list;
+namespace {
 
-  // Silhouettes, clockwise, B started near A's start so that the alignment is a small shift.
+// Silhouette sampling: at least this many samples, so that a small character keeps its shape …
+constexpr int kMinSilhouetteSamples = 64;
+// … and at most this many, which bounds the O(n²) alignment and crossing search.
+constexpr int kMaxSilhouetteSamples = 1200;
+// Moving-average radius on traced contours: removes the pixel staircase, keeps the corners.
+constexpr int kContourSmoothing = 2;
+// Region boundaries shorter than this (pixels) are specks, not features.
+constexpr double kMinRegionPerimeter = 40;
+// Largest |rotation| of a block's carrying similarity, radians: a block turned further is a
+// mismatch, not a motion.
+constexpr double kMaxBlockRotation = 0.5;
+// Grid step of flow anchors, pixels: dense enough for LOESS to keep detail, few enough to fit.
+constexpr int kFlowStep = 8;
+// Forward–backward disagreement of the flow allowed by the check, pixels.
+constexpr double kFlowConsistencyPx = 1.0;
+// No flow anchor within this × block length of a moved block (they would pull it back).
+constexpr double kFlowBlockClearance = 1.5;
+// Smoothing width of the interior shift's map, × the part's larger side: part-sized moves only.
+constexpr double kInteriorShiftSigma = 0.12;
+// The inside the interior shift compares keeps this far from the part's edge, × its larger side.
+constexpr double kInteriorMargin = 0.1;
+// Identity ring: its distance outside the character (× the part's larger side), the arc length
+// between its samples (pixels) and their confidence; far enough not to hold the motion back.
+constexpr double kRingDistance = 0.12;
+constexpr double kRingSpacing = 12.0;
+constexpr double kRingWeight = 0.5;
+// Identity anchors on the character outside the part: grid step (pixels) and confidence.
+constexpr int kStillSpacing = 16;
+constexpr double kStillWeight = 0.5;
+
+// The two silhouettes, sampled alike, and the pairing of their samples.
+struct Silhouettes {
+  Contour a, b;
+  std::vector<int> partner;  // for each sample of a, the index of its partner in b
+  int count() const { return static_cast<int>(a.rows()); }
+};
+
+// The silhouettes, clockwise, evenly resampled, B started near A's start so that the alignment
+// is a small shift.
+Silhouettes trace_silhouettes(const KeyPoses& poses, double spacing) {
   const Contour traced_a = trace_outer_contour(poses.a.alpha);
   const Contour traced_b = trace_outer_contour(poses.b.alpha);
   if (traced_a.rows() < 3 || traced_b.rows() < 3) {
     throw Error(ErrorCode::nothing_to_animate, "the character's silhouette is too small to move");
   }
-  const int count = std::clamp(static_cast<int>(perimeter(traced_a) / options.spacing),
-                               options.min_samples, options.max_samples);
-  const Contour sil_a =
-      resample_closed(clockwise(smooth_closed(traced_a, options.smoothing_radius)), count);
-  const Contour sil_b = resample_closed(
-      start_near(clockwise(smooth_closed(traced_b, options.smoothing_radius)), sil_a.row(0)),
-      count);
-  // Mirror poses: order-preserving nearest alignment (B started at the sample nearest A's
-  // start). Two pictures: the best cyclic shift (then refined along the flow below).
+  const int count = std::clamp(static_cast<int>(perimeter(traced_a) / spacing),
+                               kMinSilhouetteSamples, kMaxSilhouetteSamples);
+  Silhouettes s;
+  s.a = resample_closed(clockwise(smooth_closed(traced_a, kContourSmoothing)), count);
+  s.b = resample_closed(
+      start_near(clockwise(smooth_closed(traced_b, kContourSmoothing)), s.a.row(0)), count);
+  return s;
+}
+
+// Mirror poses: order-preserving nearest alignment (B started at the sample nearest A's start).
+// Two pictures: the best cyclic shift (then refined along the flow, add_silhouette_anchors).
+std::vector<int> silhouette_partners(const Contour& sil_a, const Contour& sil_b, bool mirror) {
+  const int count = static_cast<int>(sil_a.rows());
   std::vector<int> partner(static_cast<std::size_t>(count));
   if (mirror) {
     Eigen::Index nearest = 0;
@@ -880,94 +712,93 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
     const int shift = best_cyclic_shift(sil_a, sil_b);
     for (int k = 0; k < count; ++k) partner[static_cast<std::size_t>(k)] = (k + shift) % count;
   }
-  result.contours_a.push_back(sil_a);
-  result.contours_b.push_back(sil_b);
+  return partner;
+}
 
-  // Region boundaries inside the moving part.
+// Region boundaries inside the moving part, after each pose's silhouette. Mirror poses: B's
+// labels are A's, mirrored.
+void add_region_contours(const KeyPoses& poses, const cv::Mat& regions_a, const cv::Mat& regions_b,
+                         double spacing, Correspondence& result) {
+  const bool mirror = poses.kind == KeyPoseKind::mirror;
   const cv::Mat labels_b = mirror ? mirrored_labels(regions_a, poses.part) : regions_b;
-  for (Contour& c : region_contours(regions_a, poses.part.mask, options.spacing,
-                                    options.min_region_perimeter, options.smoothing_radius)) {
+  for (Contour& c : region_contours(regions_a, poses.part.mask, spacing, kMinRegionPerimeter,
+                                    kContourSmoothing)) {
     result.contours_a.push_back(std::move(c));
   }
-  for (Contour& c : region_contours(labels_b, poses.part.mask, options.spacing,
-                                    options.min_region_perimeter, options.smoothing_radius)) {
+  for (Contour& c : region_contours(labels_b, poses.part.mask, spacing, kMinRegionPerimeter,
+                                    kContourSmoothing)) {
     result.contours_b.push_back(std::move(c));
   }
+}
 
-  // Feature blocks and their matching under spatial structure.
-  cv::Mat grey_a, grey_b;
-  cv::cvtColor(poses.a.bgr, grey_a, cv::COLOR_BGR2GRAY);
-  cv::cvtColor(poses.b.bgr, grey_b, cv::COLOR_BGR2GRAY);
-  result.blocks_a =
-      blocks_in_part(result.contours_a, options.spacing, grey_a, poses.part.mask, options.blocks);
-  result.blocks_b =
-      blocks_in_part(result.contours_b, options.spacing, grey_b, poses.part.mask, options.blocks);
-  BlockMatchOptions matching = options.matching;
-  matching.mirror_aware = mirror;
-  if (matching.part_diagonal <= 0) {
-    matching.part_diagonal = std::hypot(poses.part.box.width, poses.part.box.height);
-  }
+// Feature blocks of both poses and their matching under spatial structure (mirror-aware for
+// mirror poses, path lengths measured against the part's diagonal).
+void match_feature_blocks(const KeyPoses& poses, const cv::Mat& grey_a, const cv::Mat& grey_b,
+                          double spacing, const FeatureBlockOptions& blocks,
+                          Correspondence& result) {
+  result.blocks_a = blocks_in_part(result.contours_a, spacing, grey_a, poses.part.mask, blocks);
+  result.blocks_b = blocks_in_part(result.contours_b, spacing, grey_b, poses.part.mask, blocks);
+  BlockMatchOptions matching;
+  matching.mirror_aware = poses.kind == KeyPoseKind::mirror;
+  matching.part_diagonal = std::hypot(poses.part.box.width, poses.part.box.height);
   if (!result.blocks_a.empty() && !result.blocks_b.empty()) {
     result.matching = match_blocks(result.blocks_a, result.blocks_b, matching);
   }
+}
 
-  cv::Mat inner;  // the character eroded: pixels whose flow is the character's own
-  cv::erode(poses.a.alpha >= 128, inner, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+// The dense registration of A with B, as the anchors use it.
+struct Registration {
+  cv::Mat ab, ba;           // flow A → B, and B → A for the check; empty without flow
+  bool check = false;       // only where the forward and backward flows agree
+  bool prealigned = false;  // the flow is the interior shift's pre-aligned registration
+  cv::Mat inner;            // the character eroded: pixels whose flow is the character's own
+};
 
-  // Dense registration (DIS), forward and backward. Mirror poses: coarse to fine, DIS refining
-  // a smooth pre-alignment fitted to the silhouette partners. Those partners are only trusted
-  // at that coarse level: used directly as anchors they are off by several pixels wherever two
-  // silhouettes bend differently, and fold the field.
-  cv::Mat flow_ab, flow_ba;
-  bool prealigned = false;  // the flow is a pre-aligned registration's
-  const bool flow_check = mirror ? options.mirror_flow_check : options.flow_check;
-  if (options.use_flow) {
-    CoarseField coarse;
-    if (mirror && options.mirror_prealign) {
-      const double sigma = std::max(
-          2.0, options.prealign_sigma * std::max(poses.part.box.width, poses.part.box.height));
-      // Coarse to fine: demons by appearance, started from the identity and from the
-      // silhouette's best sliding (large moves, for which demons needs no overlap); the better.
-      const cv::Mat sliding =
-          silhouette_sliding(poses, grey_a, grey_b, sil_a, sil_b, partner, sigma);
-      double from_sliding = std::numeric_limits<double>::infinity(), from_identity = 0;
-      CoarseField a;
-      if (!sliding.empty())
-        a = demons_prealignment(poses, grey_a, grey_b, sigma, sliding, &from_sliding);
-      CoarseField b = demons_prealignment(poses, grey_a, grey_b, sigma, cv::Mat(), &from_identity);
-      coarse = from_sliding < from_identity ? std::move(a) : std::move(b);
-    }
-    cv::Mat* backward = flow_check ? &flow_ba : nullptr;  // only the check needs it
-    dense_registration(grey_a, grey_b, CoarseField{}, &flow_ab, backward);
-    std::vector<CoarseField> candidates;
-    if (!coarse.forward.empty()) candidates.push_back(std::move(coarse));
-    if (mirror && options.mirror_interior_shift && poses.part.kind != "whole" &&
-        (!poses.part.face || options.interior_shift_face_heads)) {
-      const int side = std::max(poses.part.box.width, poses.part.box.height);
-      const cv::Mat shift = interior_shift(poses, grey_a, grey_b, sil_a, sil_b, partner,
-                                           std::max(2.0, options.prealign_sigma * side),
-                                           options.interior_margin * side);
-      if (!shift.empty()) candidates.push_back(with_inverse(shift));
-    }
-    // A pre-aligned registration replaces DIS alone when it overlays B on A better over the
-    // character.
-    double best_error = candidates.empty() ? 0 : flow_overlay_error(grey_a, grey_b, flow_ab, inner);
-    for (const CoarseField& c : candidates) {
-      cv::Mat pre_ab, pre_ba;
-      dense_registration(grey_a, grey_b, c, &pre_ab, backward ? &pre_ba : nullptr);
-      const double error = flow_overlay_error(grey_a, grey_b, pre_ab, inner);
-      if (error < best_error) {
-        best_error = error;
-        flow_ab = pre_ab;
-        flow_ba = pre_ba;
-        prealigned = true;
-      }
-    }
+// DIS, forward and (for the check) backward. Mirror poses with a moving part: the interior
+// shift's pre-aligned registration replaces DIS alone when it overlays B on A better over the
+// character. The check is for two pictures only: under the mirror, features that trade places
+// make DIS forward and backward settle on different matches, each of which still overlays B on
+// A well.
+Registration register_poses(const KeyPoses& poses, const cv::Mat& grey_a, const cv::Mat& grey_b,
+                            const Silhouettes& sil, const CorrespondOptions& options) {
+  Registration reg;
+  cv::erode(poses.a.alpha >= 128, reg.inner,
+            cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+  const bool mirror = poses.kind == KeyPoseKind::mirror;
+  reg.check = !mirror && options.flow_check;
+  if (!options.use_flow) return reg;
+  cv::Mat* backward = reg.check ? &reg.ba : nullptr;
+  dense_registration(grey_a, grey_b, CoarseField{}, &reg.ab, backward);
+  if (!mirror || !options.mirror_interior_shift || poses.part.kind == "whole" || poses.part.face)
+    return reg;
+  const int side = std::max(poses.part.box.width, poses.part.box.height);
+  const cv::Mat shift = interior_shift(poses, grey_a, grey_b, sil.a, sil.b, sil.partner,
+                                       std::max(2.0, kInteriorShiftSigma * side),
+                                       kInteriorMargin * side);
+  if (shift.empty()) return reg;
+  cv::Mat pre_ab, pre_ba;
+  dense_registration(grey_a, grey_b, with_inverse(shift), &pre_ab, backward ? &pre_ba : nullptr);
+  if (flow_overlay_error(grey_a, grey_b, pre_ab, reg.inner) <
+      flow_overlay_error(grey_a, grey_b, reg.ab, reg.inner)) {
+    reg.ab = pre_ab;
+    reg.ba = pre_ba;
+    reg.prealigned = true;
   }
-  // Block anchors: each matched block's samples carried by an orientation-preserving similarity.
-  std::vector<bool> covered(static_cast<std::size_t>(count),
-                            false);                              // silhouette samples in blocks
-  std::vector<std::pair<Eigen::Vector2d, double>> moved_blocks;  // (A position, clearance)
+  return reg;
+}
+
+// What the block anchors leave to the others.
+struct BlockCover {
+  std::vector<bool> covered;                              // silhouette samples in matched blocks
+  std::vector<std::pair<Eigen::Vector2d, double>> moved;  // (A position, clearance) of moved blocks
+};
+
+// Block anchors: each matched block's samples carried by an orientation-preserving similarity.
+BlockCover add_block_anchors(const Correspondence& result, const Registration& reg, int count,
+                             const CorrespondOptions& options, AnchorList& list) {
+  BlockCover cover;
+  cover.covered.assign(static_cast<std::size_t>(count), false);
+  const double block_length = options.blocks.block_length_px;
   for (const BlockMatch& m : result.matching.matches) {
     const FeatureBlock& ba = result.blocks_a[static_cast<std::size_t>(m.a)];
     const FeatureBlock& bb = result.blocks_b[static_cast<std::size_t>(m.b)];
@@ -975,141 +806,153 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
     std::vector<Eigen::Vector2d> pb =
         resample_run(block_samples(bb, result.contours_b), static_cast<int>(pa.size()));
     if (pa.size() < 2 || pb.size() != pa.size()) continue;
-    const Similarity sim = fit_similarity(pa, pb, options.max_block_rotation);
-    if (prealigned || (mirror && options.mirror_block_flow_filter && !flow_ab.empty())) {
+    const Similarity sim = fit_similarity(pa, pb, kMaxBlockRotation);
+    if (reg.prealigned) {
       // A pre-aligned registration has carried the part's layout as a whole (large, smooth
       // moves that DIS alone cannot make); a block that the appearance matching pairs elsewhere
       // (most often with its own mirrored twin, on the far side of that layout) is left out.
-      const cv::Vec2f f = sample_field(flow_ab, static_cast<float>(ba.position.x()),
+      const cv::Vec2f f = sample_field(reg.ab, static_cast<float>(ba.position.x()),
                                        static_cast<float>(ba.position.y()));
       if ((sim(ba.position) - ba.position - Eigen::Vector2d(f[0], f[1])).norm() >
-          0.5 * options.blocks.block_length_px)
+          0.5 * block_length)
         continue;
     }
     for (const Eigen::Vector2d& p : pa)
       list.add(p, sim(p), options.block_weight, AnchorSource::block);
     if (ba.contour == 0) {
       for (int k = 0; k < ba.count; ++k)
-        covered[static_cast<std::size_t>(((ba.first + k) % count + count) % count)] = true;
+        cover.covered[static_cast<std::size_t>(((ba.first + k) % count + count) % count)] = true;
     }
     // A moved block keeps DIS's flow anchors at a distance (they would pull its samples back);
     // a pre-aligned registration agrees with every block still kept, and its flow anchors hold
     // the skin around a moved feature, which else only the silhouette would.
-    if (!prealigned && (sim(ba.position) - ba.position).norm() > 2.0) {
-      moved_blocks.emplace_back(ba.position,
-                                options.flow_block_clearance * options.blocks.block_length_px);
+    if (!reg.prealigned && (sim(ba.position) - ba.position).norm() > 2.0) {
+      cover.moved.emplace_back(ba.position, kFlowBlockClearance * block_length);
     }
   }
+  return cover;
+}
 
-  auto consistent_flow = [&](const Eigen::Vector2d& p) -> std::optional<Eigen::Vector2d> {
-    if (flow_ab.empty()) return std::nullopt;
-    if (!flow_check) {
-      const cv::Vec2f f = sample_field(flow_ab, static_cast<float>(p.x()), static_cast<float>(p.y()));
-      return p + Eigen::Vector2d(f[0], f[1]);
-    }
-    return consistent_target(flow_ab, flow_ba, p, options.flow_consistency_px);
-  };
+// p + F(p), or nothing where the check finds that the forward and backward flows disagree.
+std::optional<Eigen::Vector2d> flow_target(const Registration& reg, const Eigen::Vector2d& p) {
+  if (reg.ab.empty()) return std::nullopt;
+  if (!reg.check) {
+    const cv::Vec2f f = sample_field(reg.ab, static_cast<float>(p.x()), static_cast<float>(p.y()));
+    return p + Eigen::Vector2d(f[0], f[1]);
+  }
+  return consistent_target(reg.ab, reg.ba, p, kFlowConsistencyPx);
+}
 
-  auto inner_flow_near = [&](const Eigen::Vector2d& a) -> std::optional<Eigen::Vector2d> {
-    if (flow_ab.empty()) return std::nullopt;
-    std::vector<double> dx, dy;
-    const int r = 8, cx = static_cast<int>(std::lround(a.x())),
-              cy = static_cast<int>(std::lround(a.y()));
-    for (int y = std::max(0, cy - r); y <= std::min(size.height - 1, cy + r); y += 2) {
-      for (int x = std::max(0, cx - r); x <= std::min(size.width - 1, cx + r); x += 2) {
-        if (!inner.at<std::uint8_t>(y, x)) continue;
-        const Eigen::Vector2d p(x, y);
-        if (const auto q = consistent_flow(p)) {
-          dx.push_back(q->x() - x);
-          dy.push_back(q->y() - y);
-        }
+// The median flow of the pixels well inside the character within 8 px of `a` (every second row
+// and column); nothing where fewer than three have one.
+std::optional<Eigen::Vector2d> inner_flow_near(const Registration& reg, const Eigen::Vector2d& a) {
+  if (reg.ab.empty()) return std::nullopt;
+  const cv::Size size = reg.inner.size();
+  std::vector<double> dx, dy;
+  const int r = 8, cx = static_cast<int>(std::lround(a.x())),
+            cy = static_cast<int>(std::lround(a.y()));
+  for (int y = std::max(0, cy - r); y <= std::min(size.height - 1, cy + r); y += 2) {
+    for (int x = std::max(0, cx - r); x <= std::min(size.width - 1, cx + r); x += 2) {
+      if (!reg.inner.at<std::uint8_t>(y, x)) continue;
+      if (const auto q = flow_target(reg, Eigen::Vector2d(x, y))) {
+        dx.push_back(q->x() - x);
+        dy.push_back(q->y() - y);
       }
     }
-    if (dx.size() < 3) return std::nullopt;
-    std::nth_element(dx.begin(), dx.begin() + dx.size() / 2, dx.end());
-    std::nth_element(dy.begin(), dy.begin() + dy.size() / 2, dy.end());
-    return Eigen::Vector2d(dx[dx.size() / 2], dy[dy.size() / 2]);
-  };
+  }
+  if (dx.size() < 3) return std::nullopt;
+  std::nth_element(dx.begin(), dx.begin() + dx.size() / 2, dx.end());
+  std::nth_element(dy.begin(), dy.begin() + dy.size() / 2, dy.end());
+  return Eigen::Vector2d(dx[dx.size() / 2], dy[dy.size() / 2]);
+}
 
-  // Silhouette anchors (the samples that no matched block already carries).
-  for (int i = 0; i < count; ++i) {
+// Silhouette anchors (the samples that no matched block already carries).
+void add_silhouette_anchors(const KeyPoses& poses, const Silhouettes& sil, const Registration& reg,
+                            const std::vector<bool>& covered, double spacing, AnchorList& list) {
+  const bool mirror = poses.kind == KeyPoseKind::mirror;
+  for (int i = 0; i < sil.count(); ++i) {
     if (covered[static_cast<std::size_t>(i)]) continue;
-    const Eigen::Vector2d a = sil_a.row(i).transpose();
-    Eigen::Vector2d b = sil_b.row(partner[static_cast<std::size_t>(i)]).transpose();
+    const Eigen::Vector2d a = sil.a.row(i).transpose();
+    Eigen::Vector2d b = sil.b.row(sil.partner[static_cast<std::size_t>(i)]).transpose();
     if (mirror && poses.part.kind != "whole" && at_or_zero(poses.part.mask, a) == 0) {
       b = a;  // outside the moving part the silhouette stays
-    } else if (!flow_ab.empty()) {
+    } else if (!reg.ab.empty()) {
       // The flow at the silhouette mixes the character's motion with the background's, so take
       // the median consistent flow of nearby pixels well inside the character, then snap to B's
       // silhouette. In mirror mode too: the registration pairs the silhouette side to side,
       // where an arc-length alignment of a silhouette with its mirror pairs it across.
       // Where the flow cannot be trusted, the sample is left out: arc-length alignment of two
       // differently bent silhouettes is off by several pixels, worse than no anchor.
-      const auto f = inner_flow_near(a);
+      const auto f = inner_flow_near(reg, a);
       if (!f) continue;
       const Eigen::Vector2d q = a + *f;
-      const Eigen::Vector2d snapped = nearest_on_closed(sil_b, q);
-      if ((snapped - q).squaredNorm() > 4 * options.spacing * options.spacing) continue;
+      const Eigen::Vector2d snapped = nearest_on_closed(sil.b, q);
+      if ((snapped - q).squaredNorm() > 4 * spacing * spacing) continue;
       b = snapped;
     }
     list.add(a, b, 1.0, AnchorSource::silhouette);
   }
+}
 
-  // Flow anchors inside the character and the part.
-  if (options.use_flow) {
-    for (int y = options.flow_step / 2; y < size.height; y += options.flow_step) {
-      for (int x = options.flow_step / 2; x < size.width; x += options.flow_step) {
-        if (!inner.at<std::uint8_t>(y, x) || poses.part.mask.at<std::uint8_t>(y, x) < 128) continue;
-        ++result.flow_candidates;
-        const Eigen::Vector2d p(x, y);
-        bool near_moved = false;
-        for (const auto& [c, r] : moved_blocks) near_moved = near_moved || (p - c).norm() < r;
-        if (near_moved) continue;
-        const auto q = consistent_flow(p);
-        if (!q || at_or_zero(poses.b.alpha, *q) < 128) continue;
-        list.add(p, *q, options.flow_weight, AnchorSource::flow);
-      }
+// Flow anchors on a grid inside the character and the part, away from moved blocks; returns the
+// number of grid points tried.
+int add_flow_anchors(const KeyPoses& poses, const Registration& reg,
+                     const std::vector<std::pair<Eigen::Vector2d, double>>& moved_blocks,
+                     double weight, AnchorList& list) {
+  const cv::Size size = poses.a.alpha.size();
+  int candidates = 0;
+  for (int y = kFlowStep / 2; y < size.height; y += kFlowStep) {
+    for (int x = kFlowStep / 2; x < size.width; x += kFlowStep) {
+      if (!reg.inner.at<std::uint8_t>(y, x) || poses.part.mask.at<std::uint8_t>(y, x) < 128)
+        continue;
+      ++candidates;
+      const Eigen::Vector2d p(x, y);
+      bool near_moved = false;
+      for (const auto& [c, r] : moved_blocks) near_moved = near_moved || (p - c).norm() < r;
+      if (near_moved) continue;
+      const auto q = flow_target(reg, p);
+      if (!q || at_or_zero(poses.b.alpha, *q) < 128) continue;
+      list.add(p, *q, weight, AnchorSource::flow);
     }
   }
+  return candidates;
+}
 
-  // Identity ring around both silhouettes.
+// Identity anchors on a ring around both silhouettes.
+void add_ring_anchors(const KeyPoses& poses, AnchorList& list) {
   const int margin = std::max(
-      3, static_cast<int>(std::lround(options.ring_distance *
+      3, static_cast<int>(std::lround(kRingDistance *
                                       std::max(poses.part.box.width, poses.part.box.height))));
-  {
-    cv::Mat both = cv::max(poses.a.alpha, poses.b.alpha) >= 128;
-    cv::Mat padded;
-    cv::copyMakeBorder(both, padded, margin + 1, margin + 1, margin + 1, margin + 1,
-                       cv::BORDER_CONSTANT, cv::Scalar(0));
-    cv::dilate(padded, padded,
-               cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * margin + 1, 2 * margin + 1}));
-    Contour ring = trace_outer_contour(padded);
-    if (ring.rows() >= 3) {
-      ring = resample_closed(
-          ring, std::max(16, static_cast<int>(perimeter(ring) / options.ring_spacing)));
-      ring.array() -= margin + 1;
-      for (Eigen::Index i = 0; i < ring.rows(); ++i) {
-        list.add(ring.row(i).transpose(), ring.row(i).transpose(), options.ring_weight,
-                 AnchorSource::ring);
+  cv::Mat both = cv::max(poses.a.alpha, poses.b.alpha) >= 128;
+  cv::Mat padded;
+  cv::copyMakeBorder(both, padded, margin + 1, margin + 1, margin + 1, margin + 1,
+                     cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::dilate(padded, padded,
+             cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * margin + 1, 2 * margin + 1}));
+  Contour ring = trace_outer_contour(padded);
+  if (ring.rows() < 3) return;
+  ring = resample_closed(ring, std::max(16, static_cast<int>(perimeter(ring) / kRingSpacing)));
+  ring.array() -= margin + 1;
+  for (Eigen::Index i = 0; i < ring.rows(); ++i) {
+    list.add(ring.row(i).transpose(), ring.row(i).transpose(), kRingWeight, AnchorSource::ring);
+  }
+}
+
+// Identity anchors on the character outside the moving part.
+void add_still_anchors(const KeyPoses& poses, AnchorList& list) {
+  const cv::Size size = poses.a.alpha.size();
+  cv::Mat outside;
+  cv::dilate(poses.part.mask > 0, outside, cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9}));
+  outside = (poses.a.alpha >= 128) & ~outside;
+  for (int y = kStillSpacing / 2; y < size.height; y += kStillSpacing)
+    for (int x = kStillSpacing / 2; x < size.width; x += kStillSpacing)
+      if (outside.at<std::uint8_t>(y, x)) {
+        list.add(Eigen::Vector2d(x, y), Eigen::Vector2d(x, y), kStillWeight, AnchorSource::still);
       }
-    }
-  }
-  // Identity anchors on the character outside the moving part.
-  if (poses.part.kind != "whole") {
-    cv::Mat outside;
-    cv::dilate(poses.part.mask > 0, outside, cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9}));
-    outside = (poses.a.alpha >= 128) & ~outside;
-    const int step = static_cast<int>(options.still_spacing);
-    for (int y = step / 2; y < size.height; y += step)
-      for (int x = step / 2; x < size.width; x += step)
-        if (outside.at<std::uint8_t>(y, x)) {
-          list.add(Eigen::Vector2d(x, y), Eigen::Vector2d(x, y), options.still_weight,
-                   AnchorSource::still);
-        }
-  }
+}
 
-  if (options.remove_crossings) result.removed_crossing = remove_crossings(list);
-
+// The collected anchors as the result's.
+void store_anchors(AnchorList&& list, Correspondence& result) {
   const Eigen::Index n = static_cast<Eigen::Index>(list.size());
   result.anchors.from.resize(n, 2);
   result.anchors.to.resize(n, 2);
@@ -1120,6 +963,36 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
     result.anchors.weight(i) = list.weight[static_cast<std::size_t>(i)];
   }
   result.source = std::move(list.source);
+}
+
+}  // namespace
+
+Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const cv::Mat& regions_b,
+                          const CorrespondOptions& options) {
+  ensure_valid(options);
+  Correspondence result;
+  Silhouettes sil = trace_silhouettes(poses, options.spacing);
+  sil.partner = silhouette_partners(sil.a, sil.b, poses.kind == KeyPoseKind::mirror);
+  result.contours_a.push_back(sil.a);
+  result.contours_b.push_back(sil.b);
+  add_region_contours(poses, regions_a, regions_b, options.spacing, result);
+
+  cv::Mat grey_a, grey_b;
+  cv::cvtColor(poses.a.bgr, grey_a, cv::COLOR_BGR2GRAY);
+  cv::cvtColor(poses.b.bgr, grey_b, cv::COLOR_BGR2GRAY);
+  match_feature_blocks(poses, grey_a, grey_b, options.spacing, options.blocks, result);
+  const Registration reg = register_poses(poses, grey_a, grey_b, sil, options);
+
+  AnchorList list;
+  const BlockCover blocks = add_block_anchors(result, reg, sil.count(), options, list);
+  add_silhouette_anchors(poses, sil, reg, blocks.covered, options.spacing, list);
+  if (options.use_flow)
+    result.flow_candidates = add_flow_anchors(poses, reg, blocks.moved, options.flow_weight, list);
+  add_ring_anchors(poses, list);
+  if (poses.part.kind != "whole") add_still_anchors(poses, list);
+
+  if (options.remove_crossings) result.removed_crossing = remove_crossings(list);
+  store_anchors(std::move(list), result);
   return result;
 }
 

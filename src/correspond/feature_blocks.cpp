@@ -15,16 +15,22 @@
 namespace charanim {
 
 std::optional<std::string> FeatureBlockOptions::validate() const {
-  if (auto p = check_range("patch_size", patch_size, 2, 1024)) return p;
   return first_problem({check_range("keep", keep, 1, 10000),
                         check_range("block_length_px", block_length_px, 1.0, 1e5),
-                        check_range("curvature_window_px", curvature_window_px, 0.5, 1e5),
-                        check_range("suppression_px", suppression_px, 0.0, 1e6),
-                        check_range("moment_order", moment_order, 1, patch_size - 1),
-                        check_range("neighbours", neighbours, 1, 1000)});
+                        check_range("suppression_px", suppression_px, 0.0, 1e6)});
 }
 
 namespace {
+
+// Window of turning_curvature(), pixels: wide enough to ignore the pixel staircase.
+constexpr double kCurvatureWindowPx = 8;
+// N, the side of the square patch around a block centre (pixels), and the Tchebichef moments up
+// to this order in x and y: a patch about a block long, described coarsely enough to match
+// across a pose change.
+constexpr int kPatchSize = 32;
+constexpr int kMomentOrder = 6;
+// Dissimilarity is the mean descriptor distance to this many nearest candidates on each side.
+constexpr int kNeighbours = 2;
 
 // The descriptor of patch_descriptor() with a basis built once by the caller.
 Eigen::MatrixXd describe(const cv::Mat& grey, const Eigen::Vector2d& centre,
@@ -55,11 +61,9 @@ void check_grey(const cv::Mat& grey) {
 
 }  // namespace
 
-Eigen::MatrixXd patch_descriptor(const cv::Mat& grey, const Eigen::Vector2d& centre,
-                                 const FeatureBlockOptions& options) {
-  ensure_valid(options);
+Eigen::MatrixXd patch_descriptor(const cv::Mat& grey, const Eigen::Vector2d& centre) {
   check_grey(grey);
-  return describe(grey, centre, TchebichefBasis(options.patch_size, options.moment_order));
+  return describe(grey, centre, TchebichefBasis(kPatchSize, kMomentOrder));
 }
 
 double descriptor_distance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, bool mirror_b) {
@@ -68,27 +72,28 @@ double descriptor_distance(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, b
   return (a - TchebichefBasis::mirrored(b)).norm();
 }
 
-std::vector<FeatureBlock> select_feature_blocks(const std::vector<Contour>& contours,
-                                                double spacing, const cv::Mat& grey,
-                                                const FeatureBlockOptions& options) {
-  ensure_valid(options);
-  if (!(std::isfinite(spacing) && spacing > 0)) {
-    throw Error(ErrorCode::usage, "contour spacing must be a positive number of pixels");
-  }
-  check_grey(grey);
-  const TchebichefBasis basis(options.patch_size, options.moment_order);
+namespace {
 
-  // 1. Candidates: local maxima of |κ| (paper §5.2: "the curvature of the region boundary"),
-  //    one per run of block length, in contour order.
-  std::vector<FeatureBlock> candidates;
-  std::vector<std::pair<std::size_t, std::size_t>> span;  // per contour: [begin, end) in candidates
-  const int block_count = std::max(1, static_cast<int>(std::lround(options.block_length_px / spacing)));
+// Candidate blocks of every contour, in contour order, and each contour's range of them.
+struct Candidates {
+  std::vector<FeatureBlock> blocks;
+  std::vector<std::pair<std::size_t, std::size_t>> span;  // per contour: [begin, end) in blocks
+};
+
+// Candidates: local maxima of |κ| (paper §5.2: "the curvature of the region boundary"), one per
+// run of block length, each described by its patch's moments.
+Candidates curvature_extrema(const std::vector<Contour>& contours, double spacing,
+                             const cv::Mat& grey, double block_length_px) {
+  Candidates out;
+  std::vector<FeatureBlock>& candidates = out.blocks;
+  const TchebichefBasis basis(kPatchSize, kMomentOrder);
+  const int block_count = std::max(1, static_cast<int>(std::lround(block_length_px / spacing)));
   for (std::size_t ci = 0; ci < contours.size(); ++ci) {
     const Contour& c = contours[ci];
     const std::size_t begin = candidates.size();
     const int n = static_cast<int>(c.rows());
     if (n >= 3) {
-      const Eigen::VectorXd kappa = turning_curvature(c, options.curvature_window_px);
+      const Eigen::VectorXd kappa = turning_curvature(c, kCurvatureWindowPx);
       const int count = std::min(block_count, n);
       const int radius = std::clamp(count / 2, 1, std::max(1, (n - 1) / 2));
       for (int i = 0; i < n; ++i) {
@@ -118,12 +123,18 @@ std::vector<FeatureBlock> select_feature_blocks(const std::vector<Contour>& cont
         candidates.push_back(std::move(b));
       }
     }
-    span.emplace_back(begin, candidates.size());
+    out.span.emplace_back(begin, candidates.size());
   }
+  return out;
+}
 
-  // 2. Dissimilarity to neighbours (paper §5.2): the mean descriptor distance to the
-  //    `neighbours` nearest candidates on each side along the same contour; a contour's only
-  //    candidate is compared with the 2·neighbours nearest candidates (by position) elsewhere.
+// Dissimilarity to neighbours (paper §5.2): the mean descriptor distance to the kNeighbours
+// nearest candidates on each side along the same contour; a contour's only candidate is compared
+// with the 2·kNeighbours nearest candidates (by position) elsewhere. Sets each score to
+// curvature × dissimilarity.
+void score_candidates(Candidates& all) {
+  std::vector<FeatureBlock>& candidates = all.blocks;
+  const auto& span = all.span;
   for (std::size_t ci = 0; ci < span.size(); ++ci) {
     const auto [begin, end] = span[ci];
     const int m = static_cast<int>(end - begin);
@@ -131,7 +142,7 @@ std::vector<FeatureBlock> select_feature_blocks(const std::vector<Contour>& cont
       FeatureBlock& self = candidates[begin + k];
       std::set<std::size_t> others;
       if (m >= 2) {
-        for (int d = 1; d <= options.neighbours; ++d) {
+        for (int d = 1; d <= kNeighbours; ++d) {
           others.insert(begin + (k - d % m + m) % m);
           others.insert(begin + (k + d) % m);
         }
@@ -144,7 +155,7 @@ std::vector<FeatureBlock> select_feature_blocks(const std::vector<Contour>& cont
           return (candidates[x].position - self.position).squaredNorm() <
                  (candidates[y].position - self.position).squaredNorm();
         });
-        order.resize(std::min<std::size_t>(order.size(), 2 * options.neighbours));
+        order.resize(std::min<std::size_t>(order.size(), 2 * kNeighbours));
         others.insert(order.begin(), order.end());
       }
       if (others.empty()) {
@@ -157,17 +168,20 @@ std::vector<FeatureBlock> select_feature_blocks(const std::vector<Contour>& cont
       self.score = std::abs(self.curvature) * self.dissimilarity;  // curvature × dissimilarity
     }
   }
+}
 
-  // 3. Best first, then greedy non-maximum suppression by centre distance.
+// Best first, then greedy non-maximum suppression by centre distance; at most `keep`.
+std::vector<FeatureBlock> best_apart(const std::vector<FeatureBlock>& candidates,
+                                     double suppression_px, int keep) {
   std::vector<std::size_t> order(candidates.size());
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
     return candidates[x].score > candidates[y].score;
   });
   std::vector<FeatureBlock> kept;
-  const double min_d2 = options.suppression_px * options.suppression_px;
+  const double min_d2 = suppression_px * suppression_px;
   for (std::size_t idx : order) {
-    if (static_cast<int>(kept.size()) >= options.keep) break;
+    if (static_cast<int>(kept.size()) >= keep) break;
     const FeatureBlock& b = candidates[idx];
     bool free = true;
     for (const FeatureBlock& k : kept)
@@ -175,6 +189,21 @@ std::vector<FeatureBlock> select_feature_blocks(const std::vector<Contour>& cont
     if (free) kept.push_back(b);
   }
   return kept;
+}
+
+}  // namespace
+
+std::vector<FeatureBlock> select_feature_blocks(const std::vector<Contour>& contours,
+                                                double spacing, const cv::Mat& grey,
+                                                const FeatureBlockOptions& options) {
+  ensure_valid(options);
+  if (!(std::isfinite(spacing) && spacing > 0)) {
+    throw Error(ErrorCode::usage, "contour spacing must be a positive number of pixels");
+  }
+  check_grey(grey);
+  Candidates candidates = curvature_extrema(contours, spacing, grey, options.block_length_px);
+  score_candidates(candidates);
+  return best_apart(candidates.blocks, options.suppression_px, options.keep);
 }
 
 }  // namespace charanim

@@ -132,6 +132,65 @@ cv::Mat head_above_neck(const cv::Mat& alpha, const cv::Rect& box, double neck_r
   return head;
 }
 
+// --part auto: the head of the largest detected face on the character, else the silhouette
+// above its neck, else the whole character. Sets `part`'s kind and reason and the head in `hard`.
+void automatic_part(const Image& image, const Matte& matte, const PartOptions& options,
+                    MovingPart& part, cv::Mat& hard) {
+  const cv::Rect frame(0, 0, image.width(), image.height());
+  cv::Mat grey;
+  cv::cvtColor(image.bgr, grey, cv::COLOR_BGR2GRAY);
+  cv::equalizeHist(grey, grey);
+  const int min_side = std::max(
+      16, static_cast<int>(options.min_face_fraction * std::min(matte.box.width, matte.box.height)));
+  const std::vector<cv::Rect> faces = detect_faces(grey, matte.box & frame, min_side, options.cascade_dir);
+  const int character = cv::countNonZero(matte.alpha >= 128);
+  part.kind = "whole";
+  part.reason = "no face detected inside the character";
+  // The largest face whose head region is on the character and not all of it (a picture
+  // may hold other faces: a portrait on the wall, a face printed on a shirt).
+  for (std::size_t k = 0; k < faces.size(); ++k) {
+    const cv::Rect& face = faces[k];
+    cv::Mat head_mask = cv::Mat::zeros(image.size(), CV_8UC1);
+    const cv::Point2d c(face.x + face.width / 2.0,
+                        face.y + face.height / 2.0 - options.head_raise * face.height);
+    const cv::Size2d axes(options.head_width * face.width / 2.0,
+                          options.head_height * face.height / 2.0);
+    cv::ellipse(head_mask, cv::RotatedRect(c, cv::Size2f(2 * axes.width, 2 * axes.height), 0),
+                255, cv::FILLED);
+    head_mask &= matte.alpha > 0;
+    const int head = cv::countNonZero(head_mask);
+    if (head < 64) {
+      if (k == 0) part.reason = "the detected face lies outside the character";
+      continue;
+    }
+    if (head > 0.6 * character) {
+      // A head that covers most of the character is the whole character.
+      if (k == 0) part.reason = "a face fills most of the character";
+      if (k == 0) break;
+      continue;
+    }
+    hard = head_mask;
+    part.kind = "head";
+    part.face = true;
+    std::ostringstream s;
+    s << "face detected at " << face.x << "," << face.y << "," << face.width << ","
+      << face.height;
+    part.reason = s.str();
+    break;
+  }
+  int neck = 0;
+  if (part.kind == "whole" && options.neck_ratio > 0) {
+    if (cv::Mat head =
+            head_above_neck(matte.alpha, matte.box & frame, options.neck_ratio, &neck);
+        !head.empty()) {
+      hard = head;
+      part.kind = "head";
+      part.reason = (faces.empty() ? "no face detected; " : "no face on the character; ") +
+                    std::string("the silhouette above its neck at y = ") + std::to_string(neck);
+    }
+  }
+}
+
 }  // namespace
 
 MovingPart choose_moving_part(const Image& image, const Matte& matte, const PartOptions& options) {
@@ -169,61 +228,9 @@ MovingPart choose_moving_part(const Image& image, const Matte& matte, const Part
       part.reason = "--part mask";
       break;
     }
-    case PartMode::automatic: {
-      cv::Mat grey;
-      cv::cvtColor(image.bgr, grey, cv::COLOR_BGR2GRAY);
-      cv::equalizeHist(grey, grey);
-      const int min_side = std::max(
-          16, static_cast<int>(options.min_face_fraction * std::min(matte.box.width, matte.box.height)));
-      const std::vector<cv::Rect> faces = detect_faces(grey, matte.box & frame, min_side, options.cascade_dir);
-      const int character = cv::countNonZero(matte.alpha >= 128);
-      part.kind = "whole";
-      part.reason = "no face detected inside the character";
-      // The largest face whose head region is on the character and not all of it (a picture
-      // may hold other faces: a portrait on the wall, a face printed on a shirt).
-      for (std::size_t k = 0; k < faces.size(); ++k) {
-        const cv::Rect& face = faces[k];
-        cv::Mat head_mask = cv::Mat::zeros(image.size(), CV_8UC1);
-        const cv::Point2d c(face.x + face.width / 2.0,
-                            face.y + face.height / 2.0 - options.head_raise * face.height);
-        const cv::Size2d axes(options.head_width * face.width / 2.0,
-                              options.head_height * face.height / 2.0);
-        cv::ellipse(head_mask, cv::RotatedRect(c, cv::Size2f(2 * axes.width, 2 * axes.height), 0),
-                    255, cv::FILLED);
-        head_mask &= matte.alpha > 0;
-        const int head = cv::countNonZero(head_mask);
-        if (head < 64) {
-          if (k == 0) part.reason = "the detected face lies outside the character";
-          continue;
-        }
-        if (head > 0.6 * character) {
-          // A head that covers most of the character is the whole character.
-          if (k == 0) part.reason = "a face fills most of the character";
-          if (k == 0) break;
-          continue;
-        }
-        hard = head_mask;
-        part.kind = "head";
-        part.face = true;
-        std::ostringstream s;
-        s << "face detected at " << face.x << "," << face.y << "," << face.width << ","
-          << face.height;
-        part.reason = s.str();
-        break;
-      }
-      int neck = 0;
-      if (part.kind == "whole" && options.neck_ratio > 0) {
-        if (cv::Mat head =
-                head_above_neck(matte.alpha, matte.box & frame, options.neck_ratio, &neck);
-            !head.empty()) {
-          hard = head;
-          part.kind = "head";
-          part.reason = (faces.empty() ? "no face detected; " : "no face on the character; ") +
-                        std::string("the silhouette above its neck at y = ") + std::to_string(neck);
-        }
-      }
+    case PartMode::automatic:
+      automatic_part(image, matte, options, part, hard);
       break;
-    }
   }
   if (part.kind == "whole") {
     hard = matte.alpha > 0;

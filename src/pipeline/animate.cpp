@@ -25,14 +25,7 @@ namespace fs = std::filesystem;
 std::optional<std::string> AnimateOptions::validate() const {
   return first_problem({read.validate(), extract.validate(), part.validate(), correspond.validate(),
                         fit.validate(), mls.validate(), tps.validate(), loess.validate(), schedule.validate(), writer.validate(),
-                        background.validate(),
-                        check_range("fold min_jacobian", folds.min_jacobian, 0.0, 0.9),
-                        check_range("fold passes", folds.passes, 0, 50),
-                        check_range("fold sigma_px", folds.sigma_px, 0.5, 100.0),
-                        check_range("fold margin", folds.margin, 0.05, 1.0),
-                        check_range("lattice_step", inverse.lattice_step, 1, 64),
-                        check_range("inverse iterations", inverse.iterations, 1, 200),
-                        check_range("inverse tolerance_px", inverse.tolerance_px, 0.0, 1.0)});
+                        background.validate(), folds.validate(), inverse.validate()});
 }
 
 namespace {

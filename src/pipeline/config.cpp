@@ -137,66 +137,24 @@ template <class V> void fields(V& v, PartOptions& o) {
 template <class V> void fields(V& v, FeatureBlockOptions& o) {
   v("keep", o.keep);
   v("block_length_px", o.block_length_px);
-  v("curvature_window_px", o.curvature_window_px);
   v("suppression_px", o.suppression_px);
-  v("patch_size", o.patch_size);
-  v("moment_order", o.moment_order);
-  v("neighbours", o.neighbours);
-}
-
-template <class V> void fields(V& v, BlockMatchOptions& o) {
-  v("mirror_aware", o.mirror_aware);
-  v("appearance_weight", o.appearance_weight);
-  v("structure_weight", o.structure_weight);
-  v("path_weight", o.path_weight);
-  v("crossing_penalty", o.crossing_penalty);
-  v("unmatched_cost", o.unmatched_cost);
-  v("part_diagonal", o.part_diagonal);
-  v("candidates_per_block", o.candidates_per_block);
-  v("orientation_weight", o.orientation_weight);
 }
 
 template <class V> void fields(V& v, CorrespondOptions& o) {
   v("spacing", o.spacing);
-  v("min_samples", o.min_samples);
-  v("max_samples", o.max_samples);
-  v("smoothing_radius", o.smoothing_radius);
-  v("min_region_perimeter", o.min_region_perimeter);
   v("blocks", o.blocks);
-  v("matching", o.matching);
-  v("max_block_rotation", o.max_block_rotation);
   v("block_weight", o.block_weight);
   v("use_flow", o.use_flow);
-  v("flow_step", o.flow_step);
   v("flow_check", o.flow_check);
-  v("mirror_flow_check", o.mirror_flow_check);
-  v("flow_consistency_px", o.flow_consistency_px);
   v("flow_weight", o.flow_weight);
-  v("flow_block_clearance", o.flow_block_clearance);
-  v("mirror_prealign", o.mirror_prealign);
-  v("prealign_sigma", o.prealign_sigma);
   v("mirror_interior_shift", o.mirror_interior_shift);
-  v("interior_shift_face_heads", o.interior_shift_face_heads);
-  v("mirror_block_flow_filter", o.mirror_block_flow_filter);
-  v("interior_margin", o.interior_margin);
-  v("ring_distance", o.ring_distance);
-  v("ring_spacing", o.ring_spacing);
-  v("ring_weight", o.ring_weight);
-  v("still_spacing", o.still_spacing);
-  v("still_weight", o.still_weight);
   v("remove_crossings", o.remove_crossings);
 }
 
 template <class V> void fields(V& v, ErbfOptions& o) {
   v("shape", o.shape);
   v("kernels", o.kernels);
-  v("max_kernels", o.max_kernels);
-  v("min_gain", o.min_gain);
-  v("target_rms_px", o.target_rms_px);
   v("ridge", o.ridge);
-  v("min_sigma", o.min_sigma);
-  v("max_sigma", o.max_sigma);
-  v("max_aspect", o.max_aspect);
   v("max_iterations", o.max_iterations);
   v("refine_anchors", o.refine_anchors);
   v("loss", o.loss);
@@ -207,7 +165,7 @@ template <class V> void fields(V& v, ErbfOptions& o) {
 }
 
 template <class V> void fields(V& v, MlsOptions& o) {
-  v("transform", o.transform);
+  // MlsOptions::transform is not a key: `warp` (mls-rigid, mls-similarity, mls-affine) sets it.
   v("alpha", o.alpha);
   v("step", o.step);
 }
@@ -222,25 +180,16 @@ template <class V> void fields(V& v, TpsOptions& o) {
 template <class V> void fields(V& v, LoessOptions& o) {
   v("grid", o.grid);
   v("bandwidth", o.bandwidth);
-  v("cutoff", o.cutoff);
-  v("ridge", o.ridge);
   v("prior_weight", o.prior_weight);
-  v("margin", o.margin);
   v("anchor_targets", o.anchor_targets);
 }
 
 template <class V> void fields(V& v, FoldRepairOptions& o) {
   v("min_jacobian", o.min_jacobian);
   v("passes", o.passes);
-  v("sigma_px", o.sigma_px);
-  v("margin", o.margin);
 }
 
-template <class V> void fields(V& v, InverseMapOptions& o) {
-  v("lattice_step", o.lattice_step);
-  v("tolerance_px", o.tolerance_px);
-  v("iterations", o.iterations);
-}
+template <class V> void fields(V& v, InverseMapOptions& o) { v("lattice_step", o.lattice_step); }
 
 template <class V> void fields(V& v, BackgroundOptions& o) {
   v("plate", o.plate);

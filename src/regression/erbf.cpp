@@ -38,18 +38,11 @@ ErbfOptions ErbfOptions::fast() {
 
 std::optional<std::string> ErbfOptions::validate() const {
   if (auto p = first_problem({check_range("kernels", kernels, 0, 1000),
-                              check_range("max_kernels", max_kernels, 1, 1000),
-                              check_range("min_gain", min_gain, 0.0, 1.0),
-                              check_range("target_rms_px", target_rms_px, 0.0, 1e6),
                               check_range("ridge", ridge, 0.0, 1e6),
-                              check_range("min_sigma", min_sigma, 1e-4, 10.0),
-                              check_range("max_sigma", max_sigma, 1e-4, 100.0),
-                              check_range("max_aspect", max_aspect, 1.0, 100.0),
                               check_range("max_iterations", max_iterations, 0, 10000),
                               check_range("refine_anchors", refine_anchors, 0, 100000000),
                               check_range("loss_scale", loss_scale, 1e-6, 1e6)}))
     return p;
-  if (min_sigma >= max_sigma) return std::string("min_sigma must be below max_sigma");
   if (!elliptic_start && !circular_start)
     return std::string("elliptic_start and circular_start cannot both be off");
   return std::nullopt;

@@ -21,6 +21,18 @@
 namespace charanim {
 namespace {
 
+// kernels = 0: at most this many kernels, added while each lowers the held-out rms by at least
+// kMinGain (a smaller gain is noise), and no more once the rms is below kTargetRmsPx (invisible).
+constexpr int kMaxKernels = 40;
+constexpr double kMinGain = 0.03;
+constexpr double kTargetRmsPx = 0.1;
+// σ within [kMinSigma, kMaxSigma] × the anchors' extent: narrower kernels make a rough field,
+// wider ones only repeat the affine part.
+constexpr double kMinSigma = 0.02;
+constexpr double kMaxSigma = 2.0;
+// Largest a (and smallest 1/a) of an elliptic kernel: a longer kernel is a crease, not a piece.
+constexpr double kMaxAspect = 8.0;
+
 // The anchors in normalised units: u' = (u − centre) / scale, d' = d / scale, with scale the
 // larger side of the anchors' bounding box, so that options in "× extent" units mean the same
 // on every picture and the solves are well conditioned.
@@ -75,20 +87,34 @@ struct LinearFit {
 // through the normal equations (Φᵀ W Φ + Λ) β = Φᵀ W d and an LDLᵀ (Cholesky) factorisation.
 // A tiny ridge on the affine block keeps the system definite for collinear anchors; if the
 // factorisation still fails, column-pivoting QR of the stacked system gives the basic solution.
-LinearFit solve_linear(const Data& data, const Eigen::MatrixXd& k, const Eigen::VectorXd& w,
-                       double lambda) {
-  const Eigen::Index n = data.u.rows(), m = k.cols();
-  Eigen::MatrixXd phi(n, m + 3);
+// Φ = [K | u 1] (n × (m + 3)), the design matrix of Eq. 8: the kernel columns, then the affine
+// part (d ≈ Φ β).
+Eigen::MatrixXd design_matrix(const Eigen::MatrixX2d& u, const Eigen::MatrixXd& k) {
+  const Eigen::Index m = k.cols();
+  Eigen::MatrixXd phi(u.rows(), m + 3);
   phi.leftCols(m) = k;
-  phi.col(m) = data.u.col(0);
-  phi.col(m + 1) = data.u.col(1);
+  phi.col(m) = u.col(0);
+  phi.col(m + 1) = u.col(1);
   phi.col(m + 2).setOnes();
-  const Eigen::MatrixXd wphi = w.asDiagonal() * phi;
-  Eigen::MatrixXd normal = phi.transpose() * wphi;
-  const Eigen::MatrixXd rhs = wphi.transpose() * data.d;
+  return phi;
+}
+
+// The ridge of Eq. 8 on the normal matrix of Φ: λ on the m kernel weights, and a tiny ridge on
+// every unknown that keeps the system definite for collinear anchors.
+void add_ridge(Eigen::MatrixXd& normal, Eigen::Index m, double lambda) {
   const double tiny = 1e-12 * std::max(1e-300, normal.diagonal().maxCoeff());
   normal.diagonal().head(m).array() += lambda + tiny;
   normal.diagonal().tail(3).array() += tiny;
+}
+
+LinearFit solve_linear(const Data& data, const Eigen::MatrixXd& k, const Eigen::VectorXd& w,
+                       double lambda) {
+  const Eigen::Index n = data.u.rows(), m = k.cols();
+  const Eigen::MatrixXd phi = design_matrix(data.u, k);
+  const Eigen::MatrixXd wphi = w.asDiagonal() * phi;
+  Eigen::MatrixXd normal = phi.transpose() * wphi;
+  const Eigen::MatrixXd rhs = wphi.transpose() * data.d;
+  add_ridge(normal, m, lambda);
   Eigen::MatrixXd beta = normal.ldlt().solve(rhs);
   if (!beta.allFinite()) {
     Eigen::MatrixXd stacked = Eigen::MatrixXd::Zero(n + m, m + 3);
@@ -183,7 +209,7 @@ Greedy place_kernels(const Data& data, const Eigen::VectorXd& w, int count, bool
   auto held_rms = [&] { return weighted_rms(g.fit.residual, *held_out); };
   if (held_out) g.held_out_rms.push_back(held_rms());
   const double scales[] = {0.04, 0.08, 0.16, 0.32};
-  const double max_initial_aspect = std::min(4.0, options.max_aspect);
+  const double max_initial_aspect = std::min(4.0, kMaxAspect);
   int stale = 0;
   for (int added = 0; added < count; ++added) {
     // Candidate positions: largest w‖r‖², at least 0.05 × extent apart.
@@ -207,7 +233,7 @@ Greedy place_kernels(const Data& data, const Eigen::VectorXd& w, int count, bool
     Eigen::VectorXd best_col;
     for (const Eigen::Vector2d& p : positions) {
       for (double scale : scales) {
-        const double sigma = std::clamp(scale, options.min_sigma, options.max_sigma);
+        const double sigma = std::clamp(scale, kMinSigma, kMaxSigma);
         std::vector<std::pair<double, double>> shapes = {{0.0, 1.0}};
         if (elliptic) {
           const auto [theta, aspect] = local_orientation(data, p, 2 * sigma, max_initial_aspect);
@@ -237,9 +263,9 @@ Greedy place_kernels(const Data& data, const Eigen::VectorXd& w, int count, bool
       const double prev = g.held_out_rms.back();
       const double now = held_rms();
       g.held_out_rms.push_back(now);
-      stale = now > (1 - options.min_gain) * prev ? stale + 1 : 0;
+      stale = now > (1 - kMinGain) * prev ? stale + 1 : 0;
       if (stale >= patience) break;
-      if (weighted_rms(g.fit.residual, w) * data.scale <= options.target_rms_px) break;
+      if (weighted_rms(g.fit.residual, w) * data.scale <= kTargetRmsPx) break;
     }
   }
   return g;
@@ -258,6 +284,7 @@ struct Parameters {
   double* log_sigma(int i) { return &kernel[7 * i + 2]; }
   double* orient(int i) { return &kernel[7 * i + 3]; }
   double* alpha(int i) { return &kernel[7 * i + 5]; }
+  const double* alpha(int i) const { return &kernel[7 * i + 5]; }
   const double* get(int i) const { return &kernel[7 * i]; }
   EllipticKernel kernel_at(int i) const {
     const double* p = get(i);
@@ -358,34 +385,7 @@ class ChunkCost final : public ceres::CostFunction {
           jc[6 * r1 + c] = sw * row1[c];
         }
       }
-      if (loss_) {
-        const double sq = e0 * e0 + e1 * e1;
-        double rho[3];
-        loss_->Evaluate(sq, rho);
-        double g = 1, dg = 0;
-        if (sq > 1e-30) {
-          g = std::sqrt(rho[0] / sq);
-          dg = (rho[1] * sq - rho[0]) / (2 * sq * sq * g);
-        } else {
-          dg = rho[2] / 4;  // ρ(s) ≈ s + ρ''(0) s²/2 near 0
-        }
-        if (jacobians) {
-          // Row pair (r0, r1) of every block: J̃ = (g I + 2 g' r rᵀ) J.
-          const double a00 = g + 2 * dg * e0 * e0, a01 = 2 * dg * e0 * e1, a11 = g + 2 * dg * e1 * e1;
-          for (int b = 0; b < blocks; ++b) {
-            double* jc = jacobians[b];
-            if (!jc) continue;
-            const int size = parameter_block_sizes()[static_cast<std::size_t>(b)];
-            for (int c = 0; c < size; ++c) {
-              const double x0 = jc[size * r0 + c], x1 = jc[size * r1 + c];
-              jc[size * r0 + c] = a00 * x0 + a01 * x1;
-              jc[size * r1 + c] = a01 * x0 + a11 * x1;
-            }
-          }
-        }
-        e0 *= g;
-        e1 *= g;
-      }
+      if (loss_) fold_loss(r0, r1, blocks, jacobians, e0, e1);
       residuals[r0] = e0;
       residuals[r1] = e1;
     }
@@ -393,6 +393,37 @@ class ChunkCost final : public ceres::CostFunction {
   }
 
  private:
+  // The robust loss folded into anchor j's residual pair (rows r0, r1) and their Jacobian rows
+  // in every block (see above).
+  void fold_loss(int r0, int r1, int blocks, double** jacobians, double& e0, double& e1) const {
+    const double sq = e0 * e0 + e1 * e1;
+    double rho[3];
+    loss_->Evaluate(sq, rho);
+    double g = 1, dg = 0;
+    if (sq > 1e-30) {
+      g = std::sqrt(rho[0] / sq);
+      dg = (rho[1] * sq - rho[0]) / (2 * sq * sq * g);
+    } else {
+      dg = rho[2] / 4;  // ρ(s) ≈ s + ρ''(0) s²/2 near 0
+    }
+    if (jacobians) {
+      // Row pair (r0, r1) of every block: J̃ = (g I + 2 g' r rᵀ) J.
+      const double a00 = g + 2 * dg * e0 * e0, a01 = 2 * dg * e0 * e1, a11 = g + 2 * dg * e1 * e1;
+      for (int b = 0; b < blocks; ++b) {
+        double* jc = jacobians[b];
+        if (!jc) continue;
+        const int size = parameter_block_sizes()[static_cast<std::size_t>(b)];
+        for (int c = 0; c < size; ++c) {
+          const double x0 = jc[size * r0 + c], x1 = jc[size * r1 + c];
+          jc[size * r0 + c] = a00 * x0 + a01 * x1;
+          jc[size * r1 + c] = a01 * x0 + a11 * x1;
+        }
+      }
+    }
+    e0 *= g;
+    e1 *= g;
+  }
+
   Eigen::MatrixX2d u_, d_;
   Eigen::VectorXd sqrt_w_;
   int m_;
@@ -442,17 +473,9 @@ class ProjectedCost final : public ceres::CostFunction {
   // when the caller has it.
   Eigen::MatrixX2d solve(const std::vector<EllipticKernel>& ks, Eigen::MatrixXd* psi_out,
                          Eigen::LDLT<Eigen::MatrixXd>* ldlt_out, const Eigen::MatrixXd* k = nullptr) const {
-    const Eigen::Index n = u_.rows();
-    Eigen::MatrixXd psi(n, m_ + 3);
-    psi.leftCols(m_) = k ? *k : kernel_matrix(u_, ks);
-    psi.col(m_) = u_.col(0);
-    psi.col(m_ + 1) = u_.col(1);
-    psi.col(m_ + 2).setOnes();
-    psi = sqrt_w_.asDiagonal() * psi;
+    Eigen::MatrixXd psi = sqrt_w_.asDiagonal() * design_matrix(u_, k ? *k : kernel_matrix(u_, ks));
     Eigen::MatrixXd a = psi.transpose() * psi;
-    const double tiny = 1e-12 * std::max(1e-300, a.diagonal().maxCoeff());
-    a.diagonal().head(m_).array() += lambda_ + tiny;
-    a.diagonal().tail(3).array() += tiny;
+    add_ridge(a, m_, lambda_);
     Eigen::LDLT<Eigen::MatrixXd> ldlt(a);
     Eigen::MatrixX2d beta = ldlt.solve(psi.transpose() * y_);
     if (psi_out) *psi_out = std::move(psi);
@@ -599,6 +622,72 @@ struct RefineResult {
   bool ran = false;
 };
 
+// The anchor residuals of the refinement: one variable-projection cost over all `used` anchors
+// (returned, to recover the weights afterwards), or chunks of the joint problem's.
+const ProjectedCost* add_anchor_costs(ceres::Problem& problem, const Data& data,
+                                      const std::vector<Eigen::Index>& used, bool projected,
+                                      const Parameters& params, const ErbfOptions& options,
+                                      double lambda, const std::vector<double*>& blocks) {
+  const int m = params.m;
+  if (projected) {
+    Eigen::MatrixX2d u(used.size(), 2), d(used.size(), 2);
+    Eigen::VectorXd sw(used.size());
+    for (std::size_t c = 0; c < used.size(); ++c) {
+      u.row(c) = data.u.row(used[c]);
+      d.row(c) = data.d.row(used[c]);
+      sw(c) = std::sqrt(data.w(used[c]));
+    }
+    auto* cost = new ProjectedCost(u, d, sw, m, params.elliptic, lambda);
+    problem.AddResidualBlock(cost, nullptr, blocks);
+    return cost;
+  }
+  const auto loss = make_loss(options.loss, options.loss_scale / data.scale);
+  constexpr std::size_t kChunk = 32;
+  for (std::size_t start = 0; start < used.size(); start += kChunk) {
+    const std::size_t count = std::min(kChunk, used.size() - start);
+    Eigen::MatrixX2d u(count, 2), d(count, 2);
+    Eigen::VectorXd sw(count);
+    for (std::size_t c = 0; c < count; ++c) {
+      const Eigen::Index j = used[start + c];
+      u.row(c) = data.u.row(j);
+      d.row(c) = data.d.row(j);
+      sw(c) = std::sqrt(data.w(j));
+    }
+    problem.AddResidualBlock(new ChunkCost(u, d, sw, m, params.elliptic, loss), nullptr, blocks);
+  }
+  return nullptr;
+}
+
+// Limits as stiff penalties rather than hard bounds (Ceres handles bounds with a projected line
+// search that costs extra Jacobian evaluations): σ within [kMinSigma, kMaxSigma] × extent, a
+// within [1/kMaxAspect, kMaxAspect]. Inside the limits the penalty is zero.
+void add_limit_costs(ceres::Problem& problem, Parameters& params, double total_w) {
+  const double stiffness = 10 * std::sqrt(std::max(total_w, 1e-12));
+  const double log_a = std::log(kMaxAspect);
+  for (int i = 0; i < params.m; ++i) {
+    problem.AddResidualBlock(new LimitCost(std::log(kMinSigma), std::log(kMaxSigma), stiffness),
+                             nullptr, params.log_sigma(i));
+    if (params.elliptic) {
+      problem.AddResidualBlock(new LimitCost(-log_a, log_a, stiffness, 1), nullptr, params.orient(i));
+    }
+  }
+}
+
+ceres::Solver::Options solver_options(int max_iterations) {
+  ceres::Solver::Options solver;
+  solver.minimizer_type = ceres::TRUST_REGION;
+  solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+  solver.max_num_iterations = max_iterations;
+  solver.function_tolerance = 1e-6;
+  solver.gradient_tolerance = 1e-12;
+  solver.parameter_tolerance = 1e-9;
+  solver.num_threads = 1;  // same input, same bytes out
+  solver.logging_type = ceres::SILENT;
+  solver.minimizer_progress_to_stdout = false;
+  return solver;
+}
+
 RefineResult refine(const Data& data, const std::vector<Eigen::Index>& rows, Parameters& params,
                     const ErbfOptions& options, double lambda) {
   RefineResult result;
@@ -619,61 +708,14 @@ RefineResult refine(const Data& data, const std::vector<Eigen::Index>& rows, Par
   std::vector<Eigen::Index> used;
   for (Eigen::Index j : rows)
     if (data.w(j) > 0) used.push_back(j);
-  const auto loss = make_loss(options.loss, options.loss_scale / data.scale);
-  const ProjectedCost* projected_cost = nullptr;
-  if (projected) {
-    Eigen::MatrixX2d u(used.size(), 2), d(used.size(), 2);
-    Eigen::VectorXd sw(used.size());
-    for (std::size_t c = 0; c < used.size(); ++c) {
-      u.row(c) = data.u.row(used[c]);
-      d.row(c) = data.d.row(used[c]);
-      sw(c) = std::sqrt(data.w(used[c]));
-    }
-    auto* cost = new ProjectedCost(u, d, sw, m, params.elliptic, lambda);
-    projected_cost = cost;
-    problem.AddResidualBlock(cost, nullptr, blocks);
-  }
-  constexpr std::size_t kChunk = 32;
-  for (std::size_t start = 0; !projected && start < used.size(); start += kChunk) {
-    const std::size_t count = std::min(kChunk, used.size() - start);
-    Eigen::MatrixX2d u(count, 2), d(count, 2);
-    Eigen::VectorXd sw(count);
-    for (std::size_t c = 0; c < count; ++c) {
-      const Eigen::Index j = used[start + c];
-      u.row(c) = data.u.row(j);
-      d.row(c) = data.d.row(j);
-      sw(c) = std::sqrt(data.w(j));
-    }
-    problem.AddResidualBlock(new ChunkCost(u, d, sw, m, params.elliptic, loss), nullptr, blocks);
-  }
+  const ProjectedCost* projected_cost =
+      add_anchor_costs(problem, data, used, projected, params, options, lambda, blocks);
   if (lambda > 0 && !projected)
     for (int i = 0; i < m; ++i) problem.AddResidualBlock(new RidgeCost(std::sqrt(lambda)), nullptr, params.alpha(i));
-  // Limits as stiff penalties rather than hard bounds (Ceres handles bounds with a projected
-  // line search that costs extra Jacobian evaluations): σ within [min_sigma, max_sigma] ×
-  // extent, a within [1/max_aspect, max_aspect]. Inside the limits the penalty is zero.
   double total_w = 0;
   for (Eigen::Index j : used) total_w += data.w(j);
-  const double stiffness = 10 * std::sqrt(std::max(total_w, 1e-12));
-  const double log_a = std::log(options.max_aspect);
-  for (int i = 0; i < m; ++i) {
-    problem.AddResidualBlock(new LimitCost(std::log(options.min_sigma), std::log(options.max_sigma), stiffness),
-                             nullptr, params.log_sigma(i));
-    if (params.elliptic) {
-      problem.AddResidualBlock(new LimitCost(-log_a, log_a, stiffness, 1), nullptr, params.orient(i));
-    }
-  }
-  ceres::Solver::Options solver;
-  solver.minimizer_type = ceres::TRUST_REGION;
-  solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  solver.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-  solver.max_num_iterations = options.max_iterations;
-  solver.function_tolerance = 1e-6;
-  solver.gradient_tolerance = 1e-12;
-  solver.parameter_tolerance = 1e-9;
-  solver.num_threads = 1;  // same input, same bytes out
-  solver.logging_type = ceres::SILENT;
-  solver.minimizer_progress_to_stdout = false;
-  ceres::Solve(solver, &problem, &result.summary);
+  add_limit_costs(problem, params, total_w);
+  ceres::Solve(solver_options(options.max_iterations), &problem, &result.summary);
   if (projected_cost) {
     // The weights and the affine part at the refined shapes (Eq. 8).
     std::vector<const double*> p(blocks.begin(), blocks.end());
@@ -736,6 +778,170 @@ Eigen::MatrixX2d residual_of(const Parameters& params, const Data& data) {
   return data.d - pred;
 }
 
+// Throws for anchors no field can be fitted to.
+void check_anchors(const Anchors& anchors) {
+  const Eigen::Index n = anchors.size();
+  if (n == 0) throw Error(ErrorCode::nothing_to_animate, "no anchors to fit a displacement field to");
+  if (anchors.to.rows() != n || anchors.weight.size() != n)
+    throw Error(ErrorCode::internal, "anchors: from, to and weight differ in length");
+  if (!anchors.from.allFinite() || !anchors.to.allFinite() || !anchors.weight.allFinite())
+    throw Error(ErrorCode::nothing_to_animate,
+                "anchors contain NaN or infinite coordinates or weights: cannot fit a field");
+  if ((anchors.weight.array() < 0).any() || anchors.weight.sum() <= 0)
+    throw Error(ErrorCode::nothing_to_animate, "anchor weights must be ≥ 0 and not all zero");
+}
+
+// The number of kernels to place on the working set: options.kernels capped so that parameters
+// never outnumber the residuals, or with kernels = 0 the model order by residual analysis:
+// greedy placement on 4 of every 5 anchors, held-out rms on the fifth; keep adding while a
+// kernel lowers it by ≥ kMinGain (two misses in a row stop), then take the count after the last
+// kernel that did.
+int kernel_count(const Data& work, bool elliptic, const ErbfOptions& options, double lambda_work,
+                 std::ostringstream& message) {
+  const Eigen::Index used = (work.w.array() > 0).count();
+  const int per_kernel = elliptic ? 7 : 5;
+  const int cap = static_cast<int>(std::max<Eigen::Index>(0, (2 * used - 6) / per_kernel));
+  int m = options.kernels;
+  if (m == 0) {
+    const int limit = std::min(kMaxKernels, cap);
+    if (used < 20 || limit <= 0) return limit;
+    Eigen::VectorXd train = work.w, held = work.w;
+    for (Eigen::Index j = 0; j < work.u.rows(); ++j) (j % 5 == 4 ? train : held)(j) = 0;
+    const Greedy g = place_kernels(work, train, limit, elliptic, options, lambda_work * 0.8, &held, 2);
+    for (std::size_t i = 1; i < g.held_out_rms.size(); ++i)
+      if (g.held_out_rms[i] <= (1 - kMinGain) * g.held_out_rms[i - 1]) m = static_cast<int>(i);
+    message << "kernel count " << m << " chosen by held-out residual; ";
+  } else if (m > cap) {
+    message << "kernel count capped at " << cap << " (only " << used << " anchors); ";
+    m = cap;
+  }
+  return m;
+}
+
+// Sets the weights and the affine part of `params` from a linear solve.
+void load_linear(Parameters& params, const LinearFit& fit) {
+  for (int i = 0; i < params.m; ++i) {
+    params.alpha(i)[0] = fit.alpha(i, 0);
+    params.alpha(i)[1] = fit.alpha(i, 1);
+  }
+  for (int c = 0; c < 2; ++c)
+    for (int r = 0; r < 3; ++r) params.affine[3 * c + r] = fit.affine(r, c);
+}
+
+// The refinement's start from a greedy placement.
+Parameters from_greedy(const Greedy& gr, bool elliptic) {
+  Parameters p;
+  p.m = static_cast<int>(gr.kernels.size());
+  p.elliptic = elliptic;
+  p.kernel.resize(static_cast<std::size_t>(7 * p.m));
+  for (int i = 0; i < p.m; ++i) {
+    const EllipticKernel& k = gr.kernels[static_cast<std::size_t>(i)];
+    p.centre(i)[0] = k.center.x();
+    p.centre(i)[1] = k.center.y();
+    p.log_sigma(i)[0] = std::log(k.sigma);
+    p.orient(i)[0] = elliptic ? k.theta : 0.0;
+    p.orient(i)[1] = elliptic ? std::log(k.aspect) : 0.0;
+  }
+  load_linear(p, gr.fit);
+  return p;
+}
+
+// ½ Σ w ρ(‖r‖²) + ½ λ Σ ‖α‖² over all anchors (r in normalised units), in px².
+double fit_cost(const Eigen::MatrixX2d& r, const Data& data, const Parameters& params,
+                const ErbfOptions& options, double lambda) {
+  double c = 0;
+  for (Eigen::Index j = 0; j < r.rows(); ++j) {
+    const double s = r.row(j).squaredNorm();
+    double rho = s;
+    const double a = options.loss_scale / data.scale;
+    if (options.loss == RobustLoss::huber) rho = s <= a * a ? s : 2 * a * std::sqrt(s) - a * a;
+    if (options.loss == RobustLoss::cauchy) rho = a * a * std::log1p(s / (a * a));
+    c += data.w(j) * rho;
+  }
+  double ridge = 0;
+  for (int i = 0; i < params.m; ++i)
+    ridge += lambda * (params.alpha(i)[0] * params.alpha(i)[0] + params.alpha(i)[1] * params.alpha(i)[1]);
+  return 0.5 * (c + ridge) * data.scale * data.scale;
+}
+
+struct Refinement {
+  bool converged = true;
+  int iterations = 0;
+};
+
+// Step 3–4 of the outline: Levenberg–Marquardt from the placement, and for an elliptic fit from
+// the refined circular fit freed to be elliptic (as the second start, or as the only one).
+Refinement refine_starts(const Data& work, Parameters& params, bool elliptic, bool placed_elliptic,
+                         const ErbfOptions& options, double lambda_work, std::ostringstream& message) {
+  const int m = params.m;
+  std::vector<Eigen::Index> all(static_cast<std::size_t>(work.u.rows()));
+  std::iota(all.begin(), all.end(), Eigen::Index{0});
+  RefineResult r = refine(work, all, params, options, lambda_work);
+  if (elliptic && !placed_elliptic) {
+    params.elliptic = true;  // the refined circular fit, now with free shapes
+    r = refine(work, all, params, options, lambda_work);
+    message << "elliptic refinement of the circular fit (circular start only); ";
+  } else if (elliptic && options.circular_start) {
+    // Second start: the refined circular fit, then freed to be elliptic. Levenberg–Marquardt
+    // only lowers the cost, so the elliptic fit is never worse than the circular one.
+    const Greedy gc = place_kernels(work, work.w, m, false, options, lambda_work, nullptr, 0);
+    if (static_cast<int>(gc.kernels.size()) == m) {
+      Parameters pc = from_greedy(gc, false);
+      refine(work, all, pc, options, lambda_work);
+      pc.elliptic = true;  // θ = 0, log a = 0: the same field, now with free shapes
+      const RefineResult rc = refine(work, all, pc, options, lambda_work);
+      if (rc.summary.final_cost < r.summary.final_cost) {
+        params = pc;
+        r = rc;
+        message << "elliptic refinement of the circular fit (better than the elliptic start); ";
+      }
+    }
+  }
+  message << "Levenberg–Marquardt: " << ceres::TerminationTypeToString(r.summary.termination_type);
+  return Refinement{r.summary.termination_type == ceres::CONVERGENCE,
+                    static_cast<int>(r.summary.iterations.size()) - 1};
+}
+
+// Placed and refined on a working subset: the weights and the affine part re-solved on all
+// anchors (Eq. 8), with the robust loss's IRLS weights if one is used.
+void resolve_on_all(const Data& data, Parameters& params, const ErbfOptions& options, double lambda) {
+  std::vector<EllipticKernel> ks;
+  for (int i = 0; i < params.m; ++i) ks.push_back(params.kernel_at(i));
+  const Eigen::MatrixXd k = kernel_matrix(data.u, ks);
+  Eigen::VectorXd w = data.w;
+  if (options.loss != RobustLoss::none) {
+    const Eigen::MatrixX2d r = residual_of(params, data);
+    for (Eigen::Index j = 0; j < w.size(); ++j)
+      w(j) *= loss_weight(options, data.scale, r.row(j).squaredNorm());
+  }
+  load_linear(params, solve_linear(data, k, w, lambda));
+}
+
+// The field of `params` back in pixels: u = centre + scale u', d = scale d'.
+ErbfField field_in_pixels(const Parameters& params, const Data& data, bool elliptic) {
+  std::vector<EllipticKernel> kernels;
+  Eigen::MatrixX2d weights(params.m, 2);
+  for (int i = 0; i < params.m; ++i) {
+    EllipticKernel k = params.kernel_at(i);
+    if (!elliptic) {
+      k.theta = 0;
+      k.aspect = 1;
+    }
+    k.center = data.centre + data.scale * k.center;
+    k.sigma *= data.scale;
+    kernels.push_back(k);
+    weights(i, 0) = data.scale * params.alpha(i)[0];
+    weights(i, 1) = data.scale * params.alpha(i)[1];
+  }
+  Eigen::Matrix2d linear;
+  linear << params.affine[0], params.affine[1], params.affine[3], params.affine[4];
+  const Eigen::Vector2d offset =
+      data.scale * Eigen::Vector2d(params.affine[2], params.affine[5]) - linear * data.centre;
+  ErbfField field(std::move(kernels), weights, linear, offset);
+  CHARANIM_ASSERT(field.weights().allFinite() && field.linear().allFinite() && field.offset().allFinite());
+  return field;
+}
+
 }  // namespace
 
 std::unique_ptr<ceres::CostFunction> make_erbf_anchor_cost(const Eigen::MatrixX2d& u,
@@ -756,16 +962,8 @@ std::unique_ptr<ceres::CostFunction> make_erbf_projected_cost(const Eigen::Matri
 
 ErbfField fit_erbf(const Anchors& anchors, const ErbfOptions& options, FitSummary* summary) {
   ensure_valid(options);
+  check_anchors(anchors);
   const Eigen::Index n = anchors.size();
-  if (n == 0) throw Error(ErrorCode::nothing_to_animate, "no anchors to fit a displacement field to");
-  if (anchors.to.rows() != n || anchors.weight.size() != n)
-    throw Error(ErrorCode::internal, "anchors: from, to and weight differ in length");
-  if (!anchors.from.allFinite() || !anchors.to.allFinite() || !anchors.weight.allFinite())
-    throw Error(ErrorCode::nothing_to_animate,
-                "anchors contain NaN or infinite coordinates or weights: cannot fit a field");
-  if ((anchors.weight.array() < 0).any() || anchors.weight.sum() <= 0)
-    throw Error(ErrorCode::nothing_to_animate, "anchor weights must be ≥ 0 and not all zero");
-
   const bool elliptic = options.shape == KernelShape::elliptic;
   const Data data = normalise(anchors);
   const double lambda = options.ridge * data.w.sum();
@@ -777,165 +975,39 @@ ErbfField fit_erbf(const Anchors& anchors, const ErbfOptions& options, FitSummar
   // re-solved on all anchors (Eq. 8). The cost of the fit then no longer grows with the anchors.
   const std::vector<Eigen::Index> rows = refinement_rows(data, options.refine_anchors);
   const bool subset = rows.size() < static_cast<std::size_t>(n);
-  Data sub;
-  if (subset) sub = select_rows(data, rows);
-  const Data& work = subset ? sub : data;
-  const Eigen::Index nw = work.u.rows();
+  const Data work = subset ? select_rows(data, rows) : data;
   const double lambda_work = options.ridge * work.w.sum();
+  int m = kernel_count(work, elliptic, options, lambda_work, message);
 
-  // Cap the kernel count so that parameters never outnumber the residuals.
-  const Eigen::Index used = (work.w.array() > 0).count();
-  const int per_kernel = elliptic ? 7 : 5;
-  const int cap = static_cast<int>(std::max<Eigen::Index>(0, (2 * used - 6) / per_kernel));
-  int m = options.kernels;
-  if (m == 0) {
-    // Model order by residual analysis: greedy placement on 4 of every 5 anchors, held-out rms
-    // on the fifth; keep adding while a kernel lowers it by ≥ min_gain (two misses in a row
-    // stop), then take the count after the last kernel that did.
-    const int limit = std::min(options.max_kernels, cap);
-    if (used >= 20 && limit > 0) {
-      Eigen::VectorXd train = work.w, held = work.w;
-      for (Eigen::Index j = 0; j < nw; ++j) (j % 5 == 4 ? train : held)(j) = 0;
-      const Greedy g = place_kernels(work, train, limit, elliptic, options, lambda_work * 0.8, &held, 2);
-      m = 0;
-      for (std::size_t i = 1; i < g.held_out_rms.size(); ++i)
-        if (g.held_out_rms[i] <= (1 - options.min_gain) * g.held_out_rms[i - 1]) m = static_cast<int>(i);
-      message << "kernel count " << m << " chosen by held-out residual; ";
-    } else {
-      m = limit;
-    }
-  } else if (m > cap) {
-    message << "kernel count capped at " << cap << " (only " << used << " anchors); ";
-    m = cap;
-  }
-
-  // Greedy placement and linear weights on all anchors.
-  auto from_greedy = [](const Greedy& gr, bool ell) {
-    Parameters p;
-    p.m = static_cast<int>(gr.kernels.size());
-    p.elliptic = ell;
-    p.kernel.resize(static_cast<std::size_t>(7 * p.m));
-    for (int i = 0; i < p.m; ++i) {
-      const EllipticKernel& k = gr.kernels[static_cast<std::size_t>(i)];
-      p.centre(i)[0] = k.center.x();
-      p.centre(i)[1] = k.center.y();
-      p.log_sigma(i)[0] = std::log(k.sigma);
-      p.orient(i)[0] = ell ? k.theta : 0.0;
-      p.orient(i)[1] = ell ? std::log(k.aspect) : 0.0;
-      p.alpha(i)[0] = gr.fit.alpha(i, 0);
-      p.alpha(i)[1] = gr.fit.alpha(i, 1);
-    }
-    for (int c = 0; c < 2; ++c)
-      for (int r = 0; r < 3; ++r) p.affine[3 * c + r] = gr.fit.affine(r, c);
-    return p;
-  };
-  // Without the elliptic start, an ERBF fit starts from the circular placement only.
+  // Greedy placement and linear weights; without the elliptic start, an ERBF fit starts from
+  // the circular placement only.
   const bool place_elliptic = elliptic && options.elliptic_start;
   const Greedy g = place_kernels(work, work.w, m, place_elliptic, options, lambda_work, nullptr, 0);
   m = static_cast<int>(g.kernels.size());
   Parameters params = from_greedy(g, place_elliptic);
-  auto load = [&](const LinearFit& fit) {
-    for (int i = 0; i < m; ++i) {
-      params.alpha(i)[0] = fit.alpha(i, 0);
-      params.alpha(i)[1] = fit.alpha(i, 1);
-    }
-    for (int c = 0; c < 2; ++c)
-      for (int r = 0; r < 3; ++r) params.affine[3 * c + r] = fit.affine(r, c);
-  };
-  // ½ Σ w ρ(‖r‖²) + ½ λ Σ ‖α‖² over all anchors, in px².
-  auto cost_of = [&](const Eigen::MatrixX2d& r) {
-    double c = 0;
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const double s = r.row(j).squaredNorm();
-      double rho = s;
-      const double a = options.loss_scale / data.scale;
-      if (options.loss == RobustLoss::huber) rho = s <= a * a ? s : 2 * a * std::sqrt(s) - a * a;
-      if (options.loss == RobustLoss::cauchy) rho = a * a * std::log1p(s / (a * a));
-      c += data.w(j) * rho;
-    }
-    double ridge = 0;
-    for (int i = 0; i < m; ++i) ridge += lambda * (params.alpha(i)[0] * params.alpha(i)[0] + params.alpha(i)[1] * params.alpha(i)[1]);
-    return 0.5 * (c + ridge) * data.scale * data.scale;
-  };
-  const double initial_cost = cost_of(subset ? residual_of(params, data) : g.fit.residual);
+  const double initial_cost =
+      fit_cost(subset ? residual_of(params, data) : g.fit.residual, data, params, options, lambda);
 
-  bool converged = true;
-  int iterations = 0;
+  Refinement refined;
   if (m > 0 && options.max_iterations > 0) {
-    std::vector<Eigen::Index> all(static_cast<std::size_t>(nw));
-    std::iota(all.begin(), all.end(), Eigen::Index{0});
-    RefineResult r = refine(work, all, params, options, lambda_work);
-    if (elliptic && !place_elliptic) {
-      params.elliptic = true;  // the refined circular fit, now with free shapes
-      r = refine(work, all, params, options, lambda_work);
-      message << "elliptic refinement of the circular fit (circular start only); ";
-    } else if (elliptic && options.circular_start) {
-      // Second start: the refined circular fit, then freed to be elliptic. Levenberg–Marquardt
-      // only lowers the cost, so the elliptic fit is never worse than the circular one.
-      const Greedy gc = place_kernels(work, work.w, m, false, options, lambda_work, nullptr, 0);
-      if (static_cast<int>(gc.kernels.size()) == m) {
-        Parameters pc = from_greedy(gc, false);
-        refine(work, all, pc, options, lambda_work);
-        pc.elliptic = true;  // θ = 0, log a = 0: the same field, now with free shapes
-        const RefineResult rc = refine(work, all, pc, options, lambda_work);
-        if (rc.summary.final_cost < r.summary.final_cost) {
-          params = pc;
-          r = rc;
-          message << "elliptic refinement of the circular fit (better than the elliptic start); ";
-        }
-      }
-    }
-    converged = r.summary.termination_type == ceres::CONVERGENCE;
-    iterations = static_cast<int>(r.summary.iterations.size()) - 1;
-    message << "Levenberg–Marquardt: " << ceres::TerminationTypeToString(r.summary.termination_type);
+    refined = refine_starts(work, params, elliptic, place_elliptic, options, lambda_work, message);
   } else {
     message << (m == 0 ? "affine least squares, no kernels" : "linear least squares only (max_iterations = 0)");
   }
   if (subset) {
-    // Placed and refined on the working set: re-solve weights and affine part on all anchors
-    // (Eq. 8), with the robust loss's IRLS weights if one is used.
-    std::vector<EllipticKernel> ks;
-    for (int i = 0; i < m; ++i) ks.push_back(params.kernel_at(i));
-    const Eigen::MatrixXd k = kernel_matrix(data.u, ks);
-    Eigen::VectorXd w = data.w;
-    if (options.loss != RobustLoss::none) {
-      const Eigen::MatrixX2d r = residual_of(params, data);
-      for (Eigen::Index j = 0; j < n; ++j) w(j) *= loss_weight(options, data.scale, r.row(j).squaredNorm());
-    }
-    load(solve_linear(data, k, w, lambda));
-    message << "; kernels placed and refined on " << nw << " of " << n << " anchors";
+    resolve_on_all(data, params, options, lambda);
+    message << "; kernels placed and refined on " << work.u.rows() << " of " << n << " anchors";
   }
-
-  // Back to pixels: u = centre + scale u', d = scale d'.
-  std::vector<EllipticKernel> kernels;
-  Eigen::MatrixX2d weights(m, 2);
-  for (int i = 0; i < m; ++i) {
-    EllipticKernel k = params.kernel_at(i);
-    if (!elliptic) {
-      k.theta = 0;
-      k.aspect = 1;
-    }
-    k.center = data.centre + data.scale * k.center;
-    k.sigma *= data.scale;
-    kernels.push_back(k);
-    weights(i, 0) = data.scale * params.alpha(i)[0];
-    weights(i, 1) = data.scale * params.alpha(i)[1];
-  }
-  Eigen::Matrix2d linear;
-  linear << params.affine[0], params.affine[1], params.affine[3], params.affine[4];
-  const Eigen::Vector2d offset =
-      data.scale * Eigen::Vector2d(params.affine[2], params.affine[5]) - linear * data.centre;
-  ErbfField field(std::move(kernels), weights, linear, offset);
-  CHARANIM_ASSERT(field.weights().allFinite() && field.linear().allFinite() && field.offset().allFinite());
+  ErbfField field = field_in_pixels(params, data, elliptic);
 
   if (summary) {
     const Eigen::MatrixX2d r = anchors.displacement() - field.evaluate(anchors.from);
     summary->method = to_string(options.shape);
     summary->kernels = m;
-    summary->converged = converged;
-    summary->iterations = iterations;
+    summary->converged = refined.converged;
+    summary->iterations = refined.iterations;
     summary->initial_cost = initial_cost;
-    summary->final_cost = cost_of(r / data.scale);
+    summary->final_cost = fit_cost(r / data.scale, data, params, options, lambda);
     summary->rms_px = std::sqrt(r.squaredNorm() / static_cast<double>(n));
     summary->message = message.str();
   }

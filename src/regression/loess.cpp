@@ -16,13 +16,19 @@ namespace charanim {
 std::optional<std::string> LoessOptions::validate() const {
   return first_problem({check_range("LOESS grid", grid, 3, 1000),
                         check_range("LOESS bandwidth", bandwidth, 0.1, 100.0),
-                        check_range("LOESS cutoff", cutoff, 1.0, 10.0),
-                        check_range("LOESS ridge", ridge, 0.0, 10.0),
-                        check_range("LOESS prior weight", prior_weight, 0.0, 1e6),
-                        check_range("LOESS margin", margin, 0.0, 1.0)});
+                        check_range("LOESS prior weight", prior_weight, 0.0, 1e6)});
 }
 
 namespace {
+
+// Samples farther than kCutoff · k from a vertex are ignored: their Gaussian weight is < 1.2 %.
+constexpr double kCutoff = 3.0;
+// Σ_xx counts as near singular below this eigenvalue, × k²: samples spread less than about a
+// quarter of the bandwidth across do not determine a slope.
+constexpr double kRidge = 0.05;
+// The grid covers the region grown by this fraction per side, so that the blend into the shape
+// field happens outside the moving part.
+constexpr double kMargin = 0.1;
 
 // Weighted sums of one vertex's neighbourhood (Eq. 13–16 before the division by n = Σ w).
 struct Moments {
@@ -52,7 +58,7 @@ Eigen::Vector2d solve(const Moments& m, const Eigen::Vector2d& prior, const Eige
   const Eigen::Matrix2d cxx = m.sxx / m.w - mu_x * mu_x.transpose();  // Eq. 15
   const Eigen::Matrix2d cdx = m.sdx / m.w - mu_d * mu_x.transpose();  // Eq. 16
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(cxx);
-  const double lambda = options.ridge * k * k - eig.eigenvalues().minCoeff();
+  const double lambda = kRidge * k * k - eig.eigenvalues().minCoeff();
   Eigen::Matrix2d b;
   if (lambda > 0) {
     if (regularised) *regularised = true;
@@ -137,6 +143,120 @@ void cubic_weights(double f, double w[4]) {
   w[3] = 0.5 * f3 - 0.5 * f2;
 }
 
+// Vertex displacements of an n × n grid, with one ghost vertex on each side (linear
+// extrapolation) so that the cubic interpolation keeps its affine precision up to the box's edge.
+struct VertexGrid {
+  explicit VertexGrid(int n_) : n(n_), values(static_cast<std::size_t>(n_ + 2) * (n_ + 2)) {}
+  Eigen::Vector2d& at(int i, int j) { return values[(j + 1) * (n + 2) + (i + 1)]; }
+  const Eigen::Vector2d& at(int i, int j) const { return values[(j + 1) * (n + 2) + (i + 1)]; }
+  int n;
+  std::vector<Eigen::Vector2d> values;
+};
+
+// The shape field's slope at x0, by differences over ±1 px (one-sided at the image's edge).
+Eigen::Matrix2d shape_slope(const cv::Mat& shape, const Eigen::Vector2d& x0) {
+  const float px = static_cast<float>(x0.x()), py = static_cast<float>(x0.y());
+  const float x_lo = std::max(0.f, px - 1), x_hi = std::min(shape.cols - 1.f, px + 1);
+  const float y_lo = std::max(0.f, py - 1), y_hi = std::min(shape.rows - 1.f, py + 1);
+  const cv::Vec2f gx = (sample_field(shape, x_hi, py) - sample_field(shape, x_lo, py)) / (x_hi - x_lo);
+  const cv::Vec2f gy = (sample_field(shape, px, y_hi) - sample_field(shape, px, y_lo)) / (y_hi - y_lo);
+  Eigen::Matrix2d slope;
+  slope << gx[0], gy[0], gx[1], gy[1];
+  return slope;
+}
+
+// The LOESS estimate at every vertex box.x + i·hx, box.y + j·hy (parallel over grid rows),
+// counted into `local`.
+void estimate_vertices(const cv::Mat& shape, const Eigen::MatrixX2d& samples,
+                       const Eigen::MatrixX2d& moved, const cv::Rect& box, double hx, double hy,
+                       double k, const LoessOptions& options, VertexGrid& grid,
+                       LoessSummary& local) {
+  const int n = grid.n;
+  const Buckets buckets(samples, kCutoff * k);
+  std::vector<int> regularised(n, 0), fallback(n, 0);
+  std::vector<double> change(n, 0);
+  cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& rows) {
+    for (int j = rows.start; j < rows.end; ++j) {
+      for (int i = 0; i < n; ++i) {
+        const Eigen::Vector2d x0(box.x + i * hx, box.y + j * hy);
+        const cv::Vec2f f = sample_field(shape, static_cast<float>(x0.x()), static_cast<float>(x0.y()));
+        const Eigen::Vector2d prior(f[0], f[1]);
+        const Moments m = gather(x0, samples, moved, k, kCutoff, &buckets);
+        bool reg = false;
+        const Eigen::Vector2d d = solve(m, prior, shape_slope(shape, x0), k, options, &reg);
+        grid.at(i, j) = d;
+        regularised[j] += reg;
+        fallback[j] += m.w <= 0;
+        change[j] = std::max(change[j], (d - prior).norm());
+      }
+    }
+  });
+  for (int j = 0; j < n; ++j) {
+    local.regularised += regularised[j];
+    local.fallback += fallback[j];
+    local.max_change_px = std::max(local.max_change_px, change[j]);
+  }
+}
+
+// The ghost vertices, by linear extrapolation of the outer two.
+void extrapolate_ghosts(VertexGrid& grid) {
+  const int n = grid.n;
+  for (int j = 0; j < n; ++j) {
+    grid.at(-1, j) = 2 * grid.at(0, j) - grid.at(1, j);
+    grid.at(n, j) = 2 * grid.at(n - 1, j) - grid.at(n - 2, j);
+  }
+  for (int i = -1; i <= n; ++i) {
+    grid.at(i, -1) = 2 * grid.at(i, 0) - grid.at(i, 1);
+    grid.at(i, n) = 2 * grid.at(i, n - 1) - grid.at(i, n - 2);
+  }
+}
+
+// Separable cubic interpolation of the grid over `box` (along x for every grid row, then along
+// y per pixel), blended into `out` across the outer grid cell (smoothstep of the distance to the
+// box's edge) unless the box reaches the image's edge there.
+void interpolate_into(const VertexGrid& grid, const cv::Rect& box, double hx, double hy,
+                      cv::Mat& out) {
+  const int n = grid.n;
+  std::vector<int> col_cell(box.width);
+  std::vector<double> col_w(4 * box.width);
+  for (int x = 0; x < box.width; ++x) {
+    const double g = x / hx;
+    const int c = std::min(n - 2, static_cast<int>(std::floor(g)));
+    col_cell[x] = c;
+    cubic_weights(g - c, &col_w[4 * x]);
+  }
+  std::vector<Eigen::Vector2d> rows_x(static_cast<std::size_t>(n + 2) * box.width);
+  for (int j = -1; j <= n; ++j) {
+    for (int x = 0; x < box.width; ++x) {
+      const double* w = &col_w[4 * x];
+      Eigen::Vector2d v = Eigen::Vector2d::Zero();
+      for (int t = 0; t < 4; ++t) v += w[t] * grid.at(col_cell[x] - 1 + t, j);
+      rows_x[(j + 1) * box.width + x] = v;
+    }
+  }
+  cv::parallel_for_(cv::Range(0, box.height), [&](const cv::Range& range) {
+    for (int y = range.start; y < range.end; ++y) {
+      const double g = y / hy;
+      const int c = std::min(n - 2, static_cast<int>(std::floor(g)));
+      double w[4];
+      cubic_weights(g - c, w);
+      const double dy_edge = std::min(box.y > 0 ? y / hy : 1e9,
+                                      box.br().y < out.rows ? (box.height - 1 - y) / hy : 1e9);
+      cv::Vec2f* o = out.ptr<cv::Vec2f>(box.y + y) + box.x;
+      for (int x = 0; x < box.width; ++x) {
+        Eigen::Vector2d v = Eigen::Vector2d::Zero();
+        for (int t = 0; t < 4; ++t) v += w[t] * rows_x[(c + t) * box.width + x];
+        const double dx_edge = std::min(box.x > 0 ? x / hx : 1e9,
+                                        box.br().x < out.cols ? (box.width - 1 - x) / hx : 1e9);
+        const double e = std::min(1.0, std::min(dx_edge, dy_edge));
+        const double r = e * e * (3 - 2 * e);
+        o[x] = cv::Vec2f(static_cast<float>(r * v.x() + (1 - r) * o[x][0]),
+                         static_cast<float>(r * v.y() + (1 - r) * o[x][1]));
+      }
+    }
+  });
+}
+
 }  // namespace
 
 Eigen::Vector2d loess_at(const Eigen::Vector2d& x0, const Eigen::MatrixX2d& samples,
@@ -144,7 +264,7 @@ Eigen::Vector2d loess_at(const Eigen::Vector2d& x0, const Eigen::MatrixX2d& samp
                          const Eigen::Matrix2d& prior_slope, double bandwidth_px,
                          const LoessOptions& options, bool* regularised) {
   CHARANIM_ASSERT(samples.rows() == displacements.rows() && bandwidth_px > 0);
-  const Moments m = gather(x0, samples, displacements, bandwidth_px, options.cutoff, nullptr);
+  const Moments m = gather(x0, samples, displacements, bandwidth_px, kCutoff, nullptr);
   return solve(m, prior, prior_slope, bandwidth_px, options, regularised);
 }
 
@@ -155,8 +275,8 @@ cv::Mat loess_detail_field(const cv::Mat& shape, const Eigen::MatrixX2d& samples
   CHARANIM_ASSERT(shape.type() == CV_32FC2 && samples.rows() == moved.rows());
   cv::Mat out = shape.clone();
   const cv::Rect image(0, 0, shape.cols, shape.rows);
-  const int mx = static_cast<int>(std::lround(region.width * options.margin));
-  const int my = static_cast<int>(std::lround(region.height * options.margin));
+  const int mx = static_cast<int>(std::lround(region.width * kMargin));
+  const int my = static_cast<int>(std::lround(region.height * kMargin));
   const cv::Rect box = cv::Rect(region.x - mx, region.y - my, region.width + 2 * mx,
                                 region.height + 2 * my) & image;
   LoessSummary local;
@@ -175,97 +295,10 @@ cv::Mat loess_detail_field(const cv::Mat& shape, const Eigen::MatrixX2d& samples
   local.grid_width = local.grid_height = n;
   local.spacing_px = h;
   local.bandwidth_px = k;
-  const Buckets buckets(samples, options.cutoff * k);
-
-  // Vertex displacements, with one ghost vertex on each side (linear extrapolation) so that the
-  // cubic interpolation keeps its affine precision up to the box's edge.
-  const int gw = n + 2, gh = n + 2;
-  std::vector<Eigen::Vector2d> grid(static_cast<std::size_t>(gw) * gh, Eigen::Vector2d::Zero());
-  auto at = [&](int i, int j) -> Eigen::Vector2d& { return grid[(j + 1) * gw + (i + 1)]; };
-  std::vector<int> regularised(n, 0), fallback(n, 0);
-  std::vector<double> change(n, 0);
-  cv::parallel_for_(cv::Range(0, n), [&](const cv::Range& rows) {
-    for (int j = rows.start; j < rows.end; ++j) {
-      for (int i = 0; i < n; ++i) {
-        const Eigen::Vector2d x0(box.x + i * hx, box.y + j * hy);
-        const cv::Vec2f f = sample_field(shape, static_cast<float>(x0.x()), static_cast<float>(x0.y()));
-        const Eigen::Vector2d prior(f[0], f[1]);
-        // The shape field's slope at the vertex, by differences over ±1 px (one-sided at the
-        // image's edge).
-        const float px = static_cast<float>(x0.x()), py = static_cast<float>(x0.y());
-        const float x_lo = std::max(0.f, px - 1), x_hi = std::min(shape.cols - 1.f, px + 1);
-        const float y_lo = std::max(0.f, py - 1), y_hi = std::min(shape.rows - 1.f, py + 1);
-        const cv::Vec2f gx =
-            (sample_field(shape, x_hi, py) - sample_field(shape, x_lo, py)) / (x_hi - x_lo);
-        const cv::Vec2f gy =
-            (sample_field(shape, px, y_hi) - sample_field(shape, px, y_lo)) / (y_hi - y_lo);
-        Eigen::Matrix2d slope;
-        slope << gx[0], gy[0], gx[1], gy[1];
-        const Moments m = gather(x0, samples, moved, k, options.cutoff, &buckets);
-        bool reg = false;
-        const Eigen::Vector2d d = solve(m, prior, slope, k, options, &reg);
-        at(i, j) = d;
-        regularised[j] += reg;
-        fallback[j] += m.w <= 0;
-        change[j] = std::max(change[j], (d - prior).norm());
-      }
-    }
-  });
-  for (int j = 0; j < n; ++j) {
-    local.regularised += regularised[j];
-    local.fallback += fallback[j];
-    local.max_change_px = std::max(local.max_change_px, change[j]);
-  }
-  for (int j = 0; j < n; ++j) {
-    at(-1, j) = 2 * at(0, j) - at(1, j);
-    at(n, j) = 2 * at(n - 1, j) - at(n - 2, j);
-  }
-  for (int i = -1; i <= n; ++i) {
-    at(i, -1) = 2 * at(i, 0) - at(i, 1);
-    at(i, n) = 2 * at(i, n - 1) - at(i, n - 2);
-  }
-
-  // Separable cubic interpolation: along x for every grid row, then along y per pixel.
-  std::vector<int> col_cell(box.width);
-  std::vector<double> col_w(4 * box.width);
-  for (int x = 0; x < box.width; ++x) {
-    const double g = x / hx;
-    const int c = std::min(n - 2, static_cast<int>(std::floor(g)));
-    col_cell[x] = c;
-    cubic_weights(g - c, &col_w[4 * x]);
-  }
-  std::vector<Eigen::Vector2d> rows_x(static_cast<std::size_t>(gh) * box.width);
-  for (int j = -1; j <= n; ++j) {
-    for (int x = 0; x < box.width; ++x) {
-      const double* w = &col_w[4 * x];
-      Eigen::Vector2d v = Eigen::Vector2d::Zero();
-      for (int t = 0; t < 4; ++t) v += w[t] * at(col_cell[x] - 1 + t, j);
-      rows_x[(j + 1) * box.width + x] = v;
-    }
-  }
-  cv::parallel_for_(cv::Range(0, box.height), [&](const cv::Range& range) {
-    for (int y = range.start; y < range.end; ++y) {
-      const double g = y / hy;
-      const int c = std::min(n - 2, static_cast<int>(std::floor(g)));
-      double w[4];
-      cubic_weights(g - c, w);
-      // Blend into the shape field across the outer grid cell (smoothstep of the distance to
-      // the box's edge), unless the box reaches the image's edge there.
-      const double dy_edge = std::min(box.y > 0 ? y / hy : 1e9,
-                                      box.br().y < shape.rows ? (box.height - 1 - y) / hy : 1e9);
-      cv::Vec2f* o = out.ptr<cv::Vec2f>(box.y + y) + box.x;
-      for (int x = 0; x < box.width; ++x) {
-        Eigen::Vector2d v = Eigen::Vector2d::Zero();
-        for (int t = 0; t < 4; ++t) v += w[t] * rows_x[(c + t) * box.width + x];
-        const double dx_edge = std::min(box.x > 0 ? x / hx : 1e9,
-                                        box.br().x < shape.cols ? (box.width - 1 - x) / hx : 1e9);
-        const double e = std::min(1.0, std::min(dx_edge, dy_edge));
-        const double r = e * e * (3 - 2 * e);
-        o[x] = cv::Vec2f(static_cast<float>(r * v.x() + (1 - r) * o[x][0]),
-                         static_cast<float>(r * v.y() + (1 - r) * o[x][1]));
-      }
-    }
-  });
+  VertexGrid grid(n);
+  estimate_vertices(shape, samples, moved, box, hx, hy, k, options, grid, local);
+  extrapolate_ghosts(grid);
+  interpolate_into(grid, box, hx, hy, out);
   if (summary) *summary = local;
   return out;
 }

@@ -8,8 +8,18 @@
 #include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
+#include "charanim/core/options.hpp"
 
 namespace charanim {
+namespace {
+
+// Smoothing σ of the first local pass, pixels (doubled every two passes): about the width of
+// the crease between two anchors pulled across each other.
+constexpr double kFirstSigmaPx = 3;
+// The global damping stops this far short of the largest fold-free scale.
+constexpr double kDampingMargin = 0.8;
+
+}  // namespace
 
 GradientTerms displacement_gradient_terms(const cv::Mat& d, int x, int y) {
   const int y0 = std::max(0, y - 1), y1 = std::min(d.rows - 1, y + 1);
@@ -82,15 +92,20 @@ double min_inside(const cv::Mat& values, const cv::Mat& inside) {
 
 }  // namespace
 
+std::optional<std::string> FoldRepairOptions::validate() const {
+  return first_problem({check_range("folds.min_jacobian", min_jacobian, 0.0, 0.9),
+                        check_range("folds.passes", passes, 0, 50)});
+}
+
 FoldRepair repair_folds(cv::Mat& d, const cv::Mat& inside, const FoldRepairOptions& options) {
   CHARANIM_ASSERT(d.type() == CV_32FC2 && inside.type() == CV_8UC1 && inside.size() == d.size());
-  CHARANIM_ASSERT(options.passes >= 0 && options.sigma_px > 0 && options.min_jacobian < 1);
+  ensure_valid(options);
   FoldRepair result;
   cv::Mat counted = inside != 0;
   cv::Mat jac = worst_jacobian(d);
   result.worst_before = min_inside(jac, counted);
   cv::Mat changed = cv::Mat::zeros(d.size(), CV_8UC1);
-  double sigma = options.sigma_px;
+  double sigma = kFirstSigmaPx;
   for (int pass = 0; pass < options.passes; ++pass) {
     cv::Mat bad = (jac < options.min_jacobian) & counted;
     if (cv::countNonZero(bad) == 0) break;
@@ -122,7 +137,7 @@ FoldRepair repair_folds(cv::Mat& d, const cv::Mat& inside, const FoldRepairOptio
   const int n_inside = cv::countNonZero(counted);
   result.repaired_fraction = n_inside ? cv::countNonZero(changed & counted) / double(n_inside) : 0;
   if (min_inside(jac, counted) <= 0) {
-    result.damping = fold_free_scale(d, counted, options.margin);
+    result.damping = fold_free_scale(d, counted, kDampingMargin);
     d *= result.damping;
     jac = worst_jacobian(d);
   }

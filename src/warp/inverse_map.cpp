@@ -7,8 +7,13 @@
 #include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
+#include "charanim/core/options.hpp"
 
 namespace charanim {
+
+std::optional<std::string> InverseMapOptions::validate() const {
+  return check_range("inverse.lattice_step", lattice_step, 1, 64);
+}
 
 cv::Mat inverse_warp_map(const cv::Mat& displacement, double t, const InverseMapOptions& options) {
   return inverse_warp_map(displacement, t, options,
@@ -16,6 +21,12 @@ cv::Mat inverse_warp_map(const cv::Mat& displacement, double t, const InverseMap
 }
 
 namespace {
+
+// At most this many fixed-point iterations x ← q − t·D(x) per lattice point, stopping once an
+// iteration moves x less than kTolerancePx: far below what bilinear sampling can show. From the
+// extrapolated start a handful suffice.
+constexpr int kIterations = 12;
+constexpr double kTolerancePx = 0.002;
 
 // The inverse on the lattice: point (i, j), i = 0 … gw − 1, sits at the centre of output cell
 // i − 1 of `roi`, q = roi.x + (i − 1)·step + (step − 1)/2. One extra point on each side keeps the
@@ -29,7 +40,7 @@ void solve_lattice(const cv::Mat& displacement, double t, const InverseMapOption
   const int gh = (roi.height + step - 1) / step + 2;
   const float tf = static_cast<float>(t);
   const float half = (step - 1) / 2.0f;
-  const float tol2 = static_cast<float>(options.tolerance_px * options.tolerance_px);
+  const float tol2 = static_cast<float>(kTolerancePx * kTolerancePx);
   lattice.create(gh, gw, CV_32FC2);
   // Each point starts from the row's previous solutions extrapolated linearly (the inverse map is
   // smooth, so the start is within a fraction of a pixel), the row's first points from the first
@@ -48,7 +59,7 @@ void solve_lattice(const cv::Mat& displacement, double t, const InverseMapOption
           x = out[0][0] + static_cast<float>(step);
           y = out[0][1];
         }
-        for (int k = 0; k < options.iterations; ++k) {
+        for (int k = 0; k < kIterations; ++k) {
           const cv::Vec2f d = sample_field(displacement, x, y);
           const float nx = qx - tf * d[0], ny = qy - tf * d[1];
           const float moved = (nx - x) * (nx - x) + (ny - y) * (ny - y);

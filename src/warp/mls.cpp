@@ -77,8 +77,7 @@ struct Sums {
 
 // One pass over the anchors with every sum in registers. `#pragma omp simd` (compiled with
 // -fopenmp-simd, no OpenMP runtime) lets the compiler vectorise the reductions, which plain
-// -O3 may not reorder; on bench/deformer_benchmark.cpp this halved the time of one Eigen
-// reduction per sum (mls-rigid, 2,000 anchors, 1080p at step 8: 125 → 61 ms per thread).
+// -O3 may not reorder; it is about twice as fast as one Eigen reduction per sum.
 template <Weight kWeight, bool kAffine>
 Sums weighted_sums(double vx, double vy, Eigen::Index n, const double* px, const double* py,
                    const double* ex, const double* ey, const double* c, const double* given) {

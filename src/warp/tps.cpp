@@ -104,10 +104,13 @@ std::vector<Cluster> merge_anchors(const Eigen::MatrixX2d& p, const Eigen::Matri
   return clusters;
 }
 
-}  // namespace
+// Anchors with weight > 0: positions p, displacements d, weights c.
+struct Usable {
+  Eigen::MatrixX2d p, d;
+  Eigen::VectorXd c;
+};
 
-TpsField fit_tps(const Anchors& anchors, const TpsOptions& options, TpsSummary* summary) {
-  ensure_valid(options);
+Usable usable_anchors(const Anchors& anchors) {
   const Eigen::Index given = anchors.size();
   CHARANIM_ASSERT(anchors.to.rows() == given && anchors.weight.size() == given);
   if (!anchors.from.allFinite() || !anchors.to.allFinite() || !anchors.weight.allFinite())
@@ -119,69 +122,57 @@ TpsField fit_tps(const Anchors& anchors, const TpsOptions& options, TpsSummary* 
   if (rows.empty())
     throw Error(ErrorCode::nothing_to_animate,
                 "no anchors with weight > 0 to fit a thin-plate spline to");
-
   const auto kept = static_cast<Eigen::Index>(rows.size());
-  Eigen::MatrixX2d p(kept, 2), d(kept, 2);
-  Eigen::VectorXd c(kept);
+  Usable a{Eigen::MatrixX2d(kept, 2), Eigen::MatrixX2d(kept, 2), Eigen::VectorXd(kept)};
   for (Eigen::Index k = 0; k < kept; ++k) {
     const Eigen::Index j = rows[static_cast<std::size_t>(k)];
-    p.row(k) = anchors.from.row(j);
-    d.row(k) = anchors.to.row(j) - anchors.from.row(j);
-    c(k) = anchors.weight(j);
+    a.p.row(k) = anchors.from.row(j);
+    a.d.row(k) = anchors.to.row(j) - anchors.from.row(j);
+    a.c(k) = anchors.weight(j);
   }
+  return a;
+}
 
-  std::ostringstream message;
-  const std::vector<Cluster> clusters = merge_anchors(p, d, c, options.merge_distance);
-  const auto merged = kept - static_cast<Eigen::Index>(clusters.size());
-  if (merged > 0)
-    message << merged << " anchors closer than " << options.merge_distance
-            << " px merged into a neighbour; ";
-
-  // At most max_anchors centres, evenly spaced in input order.
+// At most `limit` of the merged anchors, evenly spaced in input order: positions u,
+// displacements d, weights c.
+Usable spread_centres(const std::vector<Cluster>& clusters, int limit, std::ostringstream& message) {
   const auto m_all = static_cast<Eigen::Index>(clusters.size());
-  const Eigen::Index n = std::min<Eigen::Index>(m_all, options.max_anchors);
+  const Eigen::Index n = std::min<Eigen::Index>(m_all, limit);
   if (n < m_all)
     message << "fitted on " << n << " of " << m_all
             << " anchors (evenly spaced in input order; the O(n^3) fit is limited to max_anchors = "
-            << options.max_anchors << "); ";
-  Eigen::MatrixX2d u(n, 2), dd(n, 2);
-  Eigen::VectorXd cc(n);
+            << limit << "); ";
+  Usable out{Eigen::MatrixX2d(n, 2), Eigen::MatrixX2d(n, 2), Eigen::VectorXd(n)};
   for (Eigen::Index i = 0; i < n; ++i) {
     const Cluster& cl = clusters[static_cast<std::size_t>(i * m_all / n)];
-    u(i, 0) = cl.sx / cl.c;
-    u(i, 1) = cl.sy / cl.c;
-    dd(i, 0) = cl.dx / cl.c;
-    dd(i, 1) = cl.dy / cl.c;
-    cc(i) = cl.c;
+    out.p(i, 0) = cl.sx / cl.c;
+    out.p(i, 1) = cl.sy / cl.c;
+    out.d(i, 0) = cl.dx / cl.c;
+    out.d(i, 1) = cl.dy / cl.c;
+    out.c(i) = cl.c;
   }
+  return out;
+}
 
-  // Unit extent, weights of mean 1.
-  TpsField field;
-  field.step_ = options.step;
-  field.origin_ = u.colwise().mean().transpose();
-  u.rowwise() -= field.origin_.transpose();
-  const double extent = u.cwiseAbs().maxCoeff();
-  field.scale_ = extent > 1e-12 ? extent : 1.0;
-  u /= field.scale_;
-  cc /= cc.mean();
-
-  // A = K + λ C⁻¹.
+// A = K + λ C⁻¹ over the (normalised) centres u.
+Eigen::MatrixXd bending_matrix(const Eigen::MatrixX2d& u, const Eigen::VectorXd& cc, double smoothing) {
+  const Eigen::Index n = u.rows();
   Eigen::MatrixXd A(n, n);
   for (Eigen::Index j = 0; j < n; ++j) {
     const Eigen::ArrayXd d2 =
         (u.col(0).array() - u(j, 0)).square() + (u.col(1).array() - u(j, 1)).square();
     A.col(j) = tps_kernel(d2).matrix();
   }
-  if (options.smoothing > 0) A.diagonal().array() += options.smoothing / cc.array();
+  if (smoothing > 0) A.diagonal().array() += smoothing / cc.array();
+  return A;
+}
 
-  // P = [1 x y]; its rank (3, or fewer for one point or collinear anchors).
-  Eigen::MatrixXd P(n, 3);
-  P.col(0).setOnes();
-  P.rightCols(2) = u;
-  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(P);
-  qr.setThreshold(1e-9);
-  const Eigen::Index r = qr.rank();
-
+// The kernel weights w = Q₂ γ with Q₂ᵀ A Q₂ γ = Q₂ᵀ d, Q₂ spanning the complement of P's r
+// columns (Cholesky, LDLT where that fails: `cholesky` false).
+Eigen::MatrixXd constrained_weights(const Eigen::MatrixXd& A, const Eigen::MatrixX2d& dd,
+                                    const Eigen::ColPivHouseholderQR<Eigen::MatrixXd>& qr,
+                                    bool& cholesky, std::ostringstream& message) {
+  const Eigen::Index n = A.rows(), r = qr.rank();
   // Qᵀ A Q (A symmetric: Qᵀ (Qᵀ A)ᵀ), its trailing block is Q₂ᵀ A Q₂.
   Eigen::MatrixXd B = A;
   B.applyOnTheLeft(qr.householderQ().adjoint());
@@ -191,7 +182,7 @@ TpsField fit_tps(const Anchors& anchors, const TpsOptions& options, TpsSummary* 
   rhs.applyOnTheLeft(qr.householderQ().adjoint());
 
   Eigen::MatrixXd coeff = Eigen::MatrixXd::Zero(n, 2);  // Qᵀ w = [0; γ]
-  bool cholesky = true;
+  cholesky = true;
   if (n > r) {
     const Eigen::MatrixXd S = B.bottomRightCorner(n - r, n - r);
     Eigen::LLT<Eigen::MatrixXd> llt(S);
@@ -204,7 +195,47 @@ TpsField fit_tps(const Anchors& anchors, const TpsOptions& options, TpsSummary* 
     }
   }
   coeff.applyOnTheLeft(qr.householderQ());  // w = Q [0; γ]
-  field.w_ = coeff;
+  return coeff;
+}
+
+}  // namespace
+
+TpsField fit_tps(const Anchors& anchors, const TpsOptions& options, TpsSummary* summary) {
+  ensure_valid(options);
+  const Usable a = usable_anchors(anchors);
+  const Eigen::Index kept = a.p.rows();
+  std::ostringstream message;
+  const std::vector<Cluster> clusters = merge_anchors(a.p, a.d, a.c, options.merge_distance);
+  const auto merged = kept - static_cast<Eigen::Index>(clusters.size());
+  if (merged > 0)
+    message << merged << " anchors closer than " << options.merge_distance
+            << " px merged into a neighbour; ";
+  Usable centres = spread_centres(clusters, options.max_anchors, message);
+  Eigen::MatrixX2d& u = centres.p;
+  const Eigen::MatrixX2d& dd = centres.d;
+  Eigen::VectorXd& cc = centres.c;
+  const Eigen::Index n = u.rows();
+
+  // Unit extent, weights of mean 1.
+  TpsField field;
+  field.step_ = options.step;
+  field.origin_ = u.colwise().mean().transpose();
+  u.rowwise() -= field.origin_.transpose();
+  const double extent = u.cwiseAbs().maxCoeff();
+  field.scale_ = extent > 1e-12 ? extent : 1.0;
+  u /= field.scale_;
+  cc /= cc.mean();
+  const Eigen::MatrixXd A = bending_matrix(u, cc, options.smoothing);
+
+  // P = [1 x y]; its rank (3, or fewer for one point or collinear anchors).
+  Eigen::MatrixXd P(n, 3);
+  P.col(0).setOnes();
+  P.rightCols(2) = u;
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(P);
+  qr.setThreshold(1e-9);
+  const Eigen::Index r = qr.rank();
+  bool cholesky = true;
+  field.w_ = constrained_weights(A, dd, qr, cholesky, message);
 
   // Affine part: P a = d − A w, minimum-norm when P is rank deficient.
   Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod;

@@ -15,10 +15,10 @@
 //               from its mirror image, and in mirror mode the mirrored layout is always on offer
 //               with perfect (mirrored) appearance: the reflection DESIGN forbids,
 // and the cheapest assignment is found by exhaustive search (five blocks make that cheap): each
-// A block is tried with each of its `candidates_per_block` best B candidates (by appearance +
+// A block is tried with each of its few best B candidates (by appearance +
 // path) and with "unmatched", pruned by a lower bound (the appearance, path, unmatched and
 // crossing terms only grow as blocks are assigned). The search visits at most
-// (candidates_per_block + 1)^|A| assignments: meant for a handful of A blocks.
+// (candidates + 1)^|A| assignments: meant for a handful of A blocks.
 
 #include <optional>
 #include <string>
@@ -28,19 +28,10 @@
 
 namespace charanim {
 
+// What the matching needs to know of the key poses (set by correspond() from them).
 struct BlockMatchOptions {
-  bool mirror_aware = true;       // compare with mirrored B patches too (mirror key poses)
-  double appearance_weight = 1.0;  // weight of descriptor distance (descriptors have unit norm)
-  double structure_weight = 1.0;   // weight of the mean relative change of pairwise offsets
-  double path_weight = 0.5;        // weight of path length / part diagonal
-  double crossing_penalty = 10.0;  // cost added per pair of crossing paths
-  double unmatched_cost = 1.0;     // cost of leaving an A block unmatched
-  double part_diagonal = 0;        // length that normalises path lengths (0 = from the blocks)
-  double orientation_weight = 2.0;  // weight of the fraction of matched-block triangles whose
-                                   // orientation flips (a reflection; see `orientation` above)
-  int candidates_per_block = 4;    // B candidates kept per A block before the exhaustive search:
-                                   // the best by appearance + path cost (keeps the search small
-                                   // when B lists many more blocks than A)
+  bool mirror_aware = true;   // compare with mirrored B patches too (mirror key poses)
+  double part_diagonal = 0;   // length that normalises path lengths (0 = from the blocks)
   std::optional<std::string> validate() const;
 };
 

@@ -16,14 +16,9 @@
 namespace charanim {
 
 struct FeatureBlockOptions {
-  int keep = 5;                  // blocks kept per part (the paper's five)
-  double block_length_px = 24;   // arc length of a block (samples around the extremum)
-  double curvature_window_px = 8;  // window of turning_curvature()
-  double suppression_px = 20;    // no two kept blocks closer than this (centre to centre)
-  int patch_size = 32;           // N: side of the square patch around the block centre, pixels
-  int moment_order = 6;          // Tchebichef moments up to this order in x and y
-  int neighbours = 2;            // dissimilarity is the mean descriptor distance to this many
-                                 // nearest candidate blocks on each side along the contour
+  int keep = 5;                 // blocks kept per part (the paper's five)
+  double block_length_px = 24;  // arc length of a block (samples around the extremum)
+  double suppression_px = 20;   // no two kept blocks closer than this (centre to centre)
   std::optional<std::string> validate() const;
 };
 
@@ -42,11 +37,10 @@ struct FeatureBlock {
   Eigen::MatrixXd moments;          // Tchebichef moments of the grey patch (normalised)
 };
 
-// Tchebichef descriptor of the grey patch centred at `centre`: moments of the N×N patch
-// (replicated border), with the patch's mean removed and its moment vector scaled to unit norm
-// so that brightness and contrast do not matter. `grey` is CV_8UC1 or CV_32FC1.
-Eigen::MatrixXd patch_descriptor(const cv::Mat& grey, const Eigen::Vector2d& centre,
-                                 const FeatureBlockOptions& options);
+// Tchebichef descriptor of the grey patch centred at `centre`: moments up to order 6 of the
+// 32 × 32 patch (replicated border), with the patch's mean removed and its moment vector scaled
+// to unit norm so that brightness and contrast do not matter. `grey` is CV_8UC1 or CV_32FC1.
+Eigen::MatrixXd patch_descriptor(const cv::Mat& grey, const Eigen::Vector2d& centre);
 
 // Euclidean distance between two descriptors; with `mirror_b`, b is first replaced by the
 // moments of its mirrored patch ((−1)^p T_pq).

@@ -14,7 +14,8 @@
 //     with `kernels = 0` the count is chosen here by residual analysis on held-out anchors;
 //  3. joint refinement of centres, orientations, scales, aspects, weights and the affine part
 //     by Levenberg–Marquardt (Ceres, analytic Jacobians; σ and a live as log σ, log a; optional
-//     robust loss; per-anchor weights). The paper uses gradient descent on the same objective.
+//     robust loss; per-anchor weights): the paper's joint refinement of all parameters (the
+//     paper uses gradient descent on the same objective), `variable_projection = false`;
 //  4. with circular_start, a second start: the refined circular fit, freed to be elliptic and
 //     refined again; the lower cost wins, so an ERBF fit is never worse than the RBF fit
 //     (elliptic_start = false keeps only this start);
@@ -22,8 +23,7 @@
 //     weights and affine part are re-solved on all of them (the speed setting);
 //  6. with variable_projection (default), step 3 moves only the kernel shapes and solves the
 //     weights and the affine part exactly at every step (Golub–Pereyra, exact Jacobian): fewer
-//     unknowns, better optima (on twopose/ it lowers the rms of both ERBF and RBF fits and the
-//     two-pose EPE of the whole pipeline from 3.29 to 2.75 px).
+//     unknowns and better optima than the joint refinement, for ERBF and RBF fits alike.
 // The circular RBF baseline (shape = circular) is the same fit with a ≡ 1 and θ unused, so every
 // comparison is like for like.
 
@@ -51,15 +51,9 @@ enum class RobustLoss {
 };
 
 struct ErbfOptions {
-  KernelShape shape = KernelShape::elliptic;  // elliptic = ERBF, circular = RBF baseline
+  KernelShape shape = KernelShape::elliptic;  // elliptic = ERBF (the paper's), circular = RBF baseline
   int kernels = 18;             // number of kernels; 0 = choose by residual analysis
-  int max_kernels = 40;         // upper limit when kernels = 0
-  double min_gain = 0.03;       // kernels = 0: keep adding while held-out rms drops ≥ 3 % per kernel
-  double target_rms_px = 0.1;   // kernels = 0: stop adding once the rms is this small
   double ridge = 1e-6;          // Tikhonov weight on α (Eq. 8 and the refinement), × Σ anchor weights
-  double min_sigma = 0.02;      // smallest σ, × the anchors' extent (keeps fields smooth)
-  double max_sigma = 2.0;       // largest σ, × the anchors' extent
-  double max_aspect = 8.0;      // largest a (and smallest 1/a) of an elliptic kernel
   int max_iterations = 30;      // Levenberg–Marquardt iterations (0 = no joint refinement)
   int refine_anchors = 0;       // place kernels and refine on at most this many anchors, evenly
                                 // spread (0 = all); weights and affine part are then re-solved
@@ -69,7 +63,8 @@ struct ErbfOptions {
                                 // circular start only — one start less, faster)
   bool variable_projection = true;  // refine the kernel shapes only, the weights and affine
                                 // part solved exactly at every step (not with a robust loss,
-                                // which is refined jointly); false = joint refinement of all
+                                // which is refined jointly); false = the paper's joint
+                                // refinement of all parameters
   RobustLoss loss = RobustLoss::none;  // robust loss of the refinement
   double loss_scale = 2.0;      // px: residual size where the robust loss starts to bend
   std::optional<std::string> validate() const;
@@ -108,9 +103,8 @@ class ErbfField {
   // F on every pixel centre of an image of `size`, CV_32FC2 (dx, dy): exact on a lattice of
   // `step` pixels, bilinear in between, parallel over rows. step = 0 chooses the largest step
   // ≤ 8 whose guaranteed bound (interpolation_error_bound) is ≤ 0.02 px. The bound is
-  // conservative (it adds up every kernel's worst curvature): on the benchmark's fitted field
-  // at 1920×1080 the measured error is 0.0075 px at step 4 (bound 0.059) and 0.03 px at
-  // step 8 (bound 0.23) — see bench/erbf_benchmark.cpp.
+  // conservative (it adds up every kernel's worst curvature): the actual error is several
+  // times smaller.
   cv::Mat displacement_on_grid(cv::Size size, int step = 4) const;
 
   // Exact F on every pixel (the reference for displacement_on_grid; slow).

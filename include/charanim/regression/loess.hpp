@@ -11,7 +11,7 @@
 //   ŷ(x0) = x0 + μ_d + Σ_dx Σ_xx⁻¹ (x0 − μ_x),
 // which is identical when Σ_xx is invertible and makes the regularisation meaningful: where the
 // samples near x0 lie on a line or are few (Σ_xx near singular, smallest eigenvalue below
-// ridge · k²) the slope is a generalised ridge estimate that leans on the shape field's own
+// 0.05 k²) the slope is a generalised ridge estimate that leans on the shape field's own
 // slope at x0 in the directions the samples do not determine, rather than collapsing the
 // neighbourhood. Where the samples near a vertex weigh
 // little in total, the vertex falls back on the shape field itself, as if it carried
@@ -32,20 +32,14 @@
 namespace charanim {
 
 struct LoessOptions {
-  // Vertices per side of the uniform grid over the region. The paper's 50 smooths away the dense
-  // flow anchors' detail: mirror-mode median ghosting ratio over ../shared/data 0.826 at 50,
-  // 0.797 at 100 (bandwidth 1.5 × spacing), 0.824 at 150 with bandwidth 1.0.
+  // Vertices per side of the uniform grid over the region (the paper's is 50, which smooths away
+  // the dense flow anchors' detail).
   int grid = 100;
   double bandwidth = 1.5;     // k of Eq. 9, × the grid spacing
-  double cutoff = 3.0;        // samples farther than cutoff · k from a vertex are ignored
-  double ridge = 0.05;        // Σ_xx counts as near singular below this eigenvalue, × k²
   double prior_weight = 0.5;  // pseudo-samples of the shape field at each vertex
-  double margin = 0.1;        // the grid covers the region grown by this fraction per side
-  // Pipeline: regress the anchors' own targets b_i rather than the shape field's F(a_i) (the
-  // paper's §5.5 regresses the ERBF-moved samples). The local fit to the correspondences keeps
-  // the detail the 18-kernel shape field smooths away, so it is the default — better than the
-  // literal reading, measured: two-picture mean EPE on ../shared/data/twopose 2.557 → 2.453 px,
-  // mirror-mode median ghosting ratio 0.942 → 0.940 (worse on no picture by more than 0.004).
+  // Pipeline: regress the anchors' own targets b_i rather than the shape field's F(a_i). The
+  // local fit to the correspondences keeps the detail the shape field smooths away; false is
+  // the paper's §5.5, which regresses the ERBF-moved samples.
   bool anchor_targets = true;
   std::optional<std::string> validate() const;
 };

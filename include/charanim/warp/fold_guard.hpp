@@ -16,6 +16,9 @@
 // (a large region mapped onto its mirror image, whose gradient is constant) remains after the
 // passes; the field is then damped globally by fold_free_scale(), which always succeeds.
 
+#include <optional>
+#include <string>
+
 #include <opencv2/core.hpp>
 
 namespace charanim {
@@ -40,9 +43,8 @@ cv::Mat worst_jacobian(const cv::Mat& displacement);
 
 struct FoldRepairOptions {
   double min_jacobian = 0.15;  // every pixel inside keeps det(I + u∇D) ≥ this for u ∈ [0, 1]
-  int passes = 10;             // local smoothing passes before the global damping
-  double sigma_px = 3;         // smoothing σ of the first pass (doubles every two passes)
-  double margin = 0.8;         // of the global damping, when it is needed
+  int passes = 10;             // local smoothing passes before the global damping (0 = damping only)
+  std::optional<std::string> validate() const;
 };
 
 struct FoldRepair {

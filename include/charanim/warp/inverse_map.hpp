@@ -2,6 +2,9 @@
 // Forward warps rendered by backward sampling. A layer moved by x ↦ x + t·D(x) is drawn by
 // finding, for every output pixel q, the source x with x + t·D(x) = q, then sampling there.
 
+#include <optional>
+#include <string>
+
 #include <opencv2/core.hpp>
 
 #include "charanim/core/sampling.hpp"
@@ -9,9 +12,8 @@
 namespace charanim {
 
 struct InverseMapOptions {
-  int lattice_step = 4;   // the inverse is solved on a lattice of this many pixels, then upsampled
-  int iterations = 12;    // at most this many fixed-point iterations x ← q − t·D(x) …
-  double tolerance_px = 0.002;  // … stopping once an iteration moves x less than this
+  int lattice_step = 4;  // the inverse is solved on a lattice of this many pixels, then upsampled
+  std::optional<std::string> validate() const;
 };
 
 // Buffers one renderer reuses from frame to frame (no allocation, no page faults per frame).
@@ -21,7 +23,8 @@ struct WarpScratch {
 
 // Absolute source positions (CV_32FC2, x then y) for the forward warp by t·D, D CV_32FC2.
 // Solves x = q − t·D(x) by fixed-point iteration (it contracts while t·‖∇D‖ < 1, which holds for
-// fold-free fields) on a coarse lattice and interpolates bilinearly to full size (cv::resize of a
+// fold-free fields; a dozen steps at most, stopping once a step no longer moves x visibly) on a
+// coarse lattice and interpolates bilinearly to full size (cv::resize of a
 // lattice at cell centres, which is exactly bilinear interpolation between lattice points).
 cv::Mat inverse_warp_map(const cv::Mat& displacement, double t, const InverseMapOptions& options = {});
 

@@ -22,14 +22,12 @@
 // Cost: every point sums over all n anchors (O(n) per point, one vectorised pass; nothing to
 // precompute since the field is evaluated once per fit). Whole images are therefore evaluated
 // on a coarse lattice (`step`, default 8 px) and interpolated bilinearly
-// (warp/lattice_field.hpp) — how practical MLS tools reach interactive speed. Accuracy of the
-// lattice: where the anchors agree with a smooth motion the bilinear fill is within 0.01 px at
-// step 4 and ~0.012 px at step 8 (tests/unit/warp/mls_test.cpp). Along dense contour anchors
-// MLS creases the field across the contour (the fits on either side differ from the contour's
-// own motion and the weights switch between them within a pixel or two), and there the fill
-// departs from the exact field by up to ~1.4 px (rigid) / 0.5 px (affine) at
-// step 8 and ~1.0 / 0.4 px at step 4, within a pixel or two of the anchors; timings and these
-// errors for 2,000 anchors at 1920×1080 are measured in bench/deformer_benchmark.cpp.
+// (warp/lattice_field.hpp) — how practical MLS tools reach interactive speed. Where the anchors
+// agree with a smooth motion the bilinear fill is within a hundredth of a pixel of the exact
+// field. Along dense contour anchors MLS creases the field across the contour (the fits on
+// either side differ from the contour's own motion and the weights switch between them within
+// a pixel or two), and there, within a pixel or two of the anchors, the fill departs from the
+// exact field by up to about a pixel (rigid; less for affine).
 
 #include <optional>
 #include <string>

@@ -23,8 +23,7 @@
 // and displacement, summed weight) — coincident anchors make K singular and conflicting targets
 // cannot both be interpolated. Large n: the fit costs O(n³), so at most max_anchors anchors
 // (evenly spaced in input order, which spreads them along each contour) are fitted; the summary
-// message says so and the Deformer rms is over all anchors. With the default 1,500 the fit
-// takes ~0.4 s and the 1920×1080 grid at step 8 ~0.3 s (bench/deformer_benchmark.cpp).
+// message says so and the Deformer rms is over all anchors.
 
 #include <optional>
 #include <string>

@@ -120,7 +120,7 @@ TEST(BlockMatching, StructureResolvesLookAlikes) {
   EXPECT_EQ(m.matches[1].b, 0);
   EXPECT_EQ(m.matches[2].b, 2);
   // Nothing changes but the common move: the cost is the three path terms alone.
-  EXPECT_NEAR(m.cost, 3 * options.path_weight * std::hypot(20, 8) / std::hypot(70, 58), 1e-12);
+  EXPECT_NEAR(m.cost, 3 * 0.5 * std::hypot(20, 8) / std::hypot(70, 58), 1e-12);  // path weight ½
 }
 
 TEST(BlockMatching, EmptyInputs) {
@@ -129,9 +129,9 @@ TEST(BlockMatching, EmptyInputs) {
   a[1].position = {10, 0};
   const BlockMatching none = match_blocks(a, {});
   EXPECT_TRUE(none.matches.empty());
-  EXPECT_DOUBLE_EQ(none.cost, 2 * BlockMatchOptions{}.unmatched_cost);
+  EXPECT_DOUBLE_EQ(none.cost, 2 * 1.0);  // an unmatched block costs 1
   BlockMatchOptions bad;
-  bad.candidates_per_block = 0;
+  bad.part_diagonal = -1;
   EXPECT_TRUE(bad.validate().has_value());
 }
 

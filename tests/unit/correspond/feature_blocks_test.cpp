@@ -58,7 +58,7 @@ TEST(FeatureBlocks, StarTipsAreTheFiveBlocks) {
     EXPECT_NEAR(b.score, std::abs(b.curvature) * b.dissimilarity, 1e-12);
     EXPECT_GT(b.dissimilarity, 0);
     EXPECT_EQ(b.count, 24);  // block_length_px / spacing
-    EXPECT_EQ(b.moments.rows(), options.moment_order + 1);
+    EXPECT_EQ(b.moments.rows(), 7);  // moments up to order 6
     EXPECT_NEAR(b.moments.norm(), 1.0, 1e-9);
   }
   for (std::size_t i = 1; i < blocks.size(); ++i) EXPECT_GE(blocks[i - 1].score, blocks[i].score);
@@ -104,34 +104,36 @@ TEST(FeatureBlocks, DescriptorIgnoresBrightnessAndContrastAndKnowsItsMirror) {
   cv::RNG rng(5);
   rng.fill(grey, cv::RNG::UNIFORM, 0, 256);
   cv::GaussianBlur(grey, grey, {0, 0}, 2.0);
-  FeatureBlockOptions options;
   const Eigen::Vector2d at(40.3, 61.7);
-  const Eigen::MatrixXd d = patch_descriptor(grey, at, options);
+  const Eigen::MatrixXd d = patch_descriptor(grey, at);
   EXPECT_NEAR(d.norm(), 1.0, 1e-12);
   EXPECT_EQ(d(0, 0), 0.0) << "mean removed";
 
   cv::Mat brighter;
   grey.convertTo(brighter, CV_32F, 1.7, 20.0);
-  EXPECT_LT(descriptor_distance(d, patch_descriptor(brighter, at, options), false), 1e-5);
+  EXPECT_LT(descriptor_distance(d, patch_descriptor(brighter, at), false), 1e-5);
 
   cv::Mat flipped;
   cv::flip(grey, flipped, 1);
   const Eigen::Vector2d mirrored_at(grey.cols - 1 - at.x(), at.y());
-  const Eigen::MatrixXd m = patch_descriptor(flipped, mirrored_at, options);
+  const Eigen::MatrixXd m = patch_descriptor(flipped, mirrored_at);
   EXPECT_LT(descriptor_distance(d, m, true), 1e-5);
   EXPECT_GT(descriptor_distance(d, m, false), 0.1) << "a textured patch is not its own mirror";
-  EXPECT_GT(descriptor_distance(d, patch_descriptor(grey, at + Eigen::Vector2d(30, 0), options),
+  EXPECT_GT(descriptor_distance(d, patch_descriptor(grey, at + Eigen::Vector2d(30, 0)),
                                 false),
             0.1);
 
   // A flat patch has no appearance.
   const cv::Mat flat(64, 64, CV_8UC1, cv::Scalar(90));
-  EXPECT_EQ(patch_descriptor(flat, {30, 30}, options).norm(), 0.0);
+  EXPECT_EQ(patch_descriptor(flat, {30, 30}).norm(), 0.0);
 }
 
 TEST(FeatureBlocks, RejectsBadOptions) {
   FeatureBlockOptions options;
-  options.moment_order = options.patch_size;
+  options.block_length_px = 0;
+  EXPECT_TRUE(options.validate().has_value());
+  options = {};
+  options.suppression_px = -1;
   EXPECT_TRUE(options.validate().has_value());
   options = {};
   options.keep = 0;

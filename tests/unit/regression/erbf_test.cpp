@@ -4,6 +4,7 @@
 #include <functional>
 #include <random>
 
+#include <Eigen/QR>
 #include <ceres/cost_function.h>
 #include <gtest/gtest.h>
 
@@ -268,17 +269,18 @@ TEST(FitErbf, KernelsReduceTheResidualOfALocalBump) {
     const double bump = 6 * std::exp(-((p - Eigen::Vector2d(60, 50)).squaredNorm()) / (2 * 15 * 15));
     return Eigen::Vector2d(p.x() + bump, p.y());
   });
-  ErbfOptions none;
-  none.kernels = 0;
-  none.max_kernels = 1;
-  none.min_gain = 1;  // no kernel can gain 100 %: affine only
+  // What the affine part alone leaves: the least-squares affine map's rms.
+  Eigen::MatrixXd design(a.size(), 3);
+  design << a.from, Eigen::VectorXd::Ones(a.size());
+  const Eigen::MatrixXd beta = design.colPivHouseholderQr().solve(a.displacement());
+  const double affine_rms =
+      std::sqrt((design * beta - a.displacement()).squaredNorm() / static_cast<double>(a.size()));
+  ASSERT_GT(affine_rms, 0.1);
   ErbfOptions some;
   some.kernels = 4;
-  FitSummary s0, s1;
-  fit_erbf(a, none, &s0);
+  FitSummary s1;
   fit_erbf(a, some, &s1);
-  EXPECT_EQ(s0.kernels, 0);
-  EXPECT_LT(s1.rms_px, 0.05 * s0.rms_px);
+  EXPECT_LT(s1.rms_px, 0.05 * affine_rms);
   EXPECT_TRUE(std::isfinite(s1.rms_px));
 }
 
@@ -381,7 +383,7 @@ TEST(FitErbf, DegenerateInputsNeverGiveNaN) {
   EXPECT_THROW(fit_erbf(zero), Error);
   EXPECT_THROW(fit_erbf(Anchors{}), Error);
   ErbfOptions bad;
-  bad.max_aspect = 0.5;
+  bad.loss_scale = 0;
   EXPECT_THROW(fit_erbf(line, bad), Error);
 }
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "charanim/core/error.hpp"
 #include "charanim/render/quality.hpp"
 
 namespace charanim {
@@ -74,6 +75,22 @@ TEST(FoldGuard, WorstJacobianOfAUniformScaling) {
   for (int y = 0; y < 20; ++y)
     for (int x = 0; x < 20; ++x) d.at<cv::Vec2f>(y, x) = cv::Vec2f(-0.5f * x, -0.5f * y);
   EXPECT_NEAR(worst_jacobian(d).at<float>(10, 10), 0.25, 1e-5);
+}
+
+TEST(FoldGuard, OptionsAreValidated) {
+  EXPECT_FALSE(FoldRepairOptions{}.validate().has_value());
+  FoldRepairOptions o;
+  o.min_jacobian = 1.0;  // no field could keep every pixel at the identity's determinant
+  EXPECT_TRUE(o.validate().has_value());
+  o = {};
+  o.min_jacobian = std::nan("");
+  EXPECT_TRUE(o.validate().has_value());
+  o = {};
+  o.passes = -1;
+  EXPECT_TRUE(o.validate().has_value());
+  cv::Mat d(8, 8, CV_32FC2, cv::Scalar(0, 0));
+  const cv::Mat inside(8, 8, CV_8UC1, cv::Scalar(255));
+  EXPECT_THROW(repair_folds(d, inside, o), Error);
 }
 
 }  // namespace

@@ -39,9 +39,20 @@ TEST(RemapLayer, TranslationMovesContent) {
   cv::Mat layer = cv::Mat::zeros(20, 20, CV_8UC4);
   layer.at<cv::Vec4b>(10, 5) = cv::Vec4b(255, 255, 255, 255);
   cv::Mat d(20, 20, CV_32FC2, cv::Scalar(3, 0));
-  const cv::Mat out = remap_layer(layer, inverse_warp_map(d, 1.0, {1, 12}));
+  const cv::Mat out = remap_layer(layer, inverse_warp_map(d, 1.0, {1}));
   EXPECT_EQ(out.at<cv::Vec4b>(10, 8)[3], 255);
   EXPECT_EQ(out.at<cv::Vec4b>(10, 5)[3], 0);
+}
+
+TEST(InverseWarpMap, OptionsAreValidated) {
+  EXPECT_FALSE(InverseMapOptions{}.validate().has_value());
+  InverseMapOptions o;
+  o.lattice_step = 0;
+  EXPECT_TRUE(o.validate().has_value());
+  o.lattice_step = 65;
+  EXPECT_TRUE(o.validate().has_value());
+  o.lattice_step = 1;
+  EXPECT_FALSE(o.validate().has_value());
 }
 
 }  // namespace
