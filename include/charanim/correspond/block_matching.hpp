@@ -15,10 +15,10 @@
 //               from its mirror image, and in mirror mode the mirrored layout is always on offer
 //               with perfect (mirrored) appearance: the reflection DESIGN forbids,
 // and the cheapest assignment is found by exhaustive search (five blocks make that cheap): each
-// A block is tried with each of its few best B candidates (by appearance +
-// path) and with "unmatched", pruned by a lower bound (the appearance, path, unmatched and
-// crossing terms only grow as blocks are assigned). The search visits at most
-// (candidates + 1)^|A| assignments: meant for a handful of A blocks.
+// A block is tried with each of its four best B candidates (by appearance + path) and with
+// "unmatched", pruned by a lower bound (the appearance, path, unmatched and crossing terms only
+// grow as blocks are assigned). The search visits at most 5^|A| assignments: meant for a
+// handful of A blocks.
 
 #include <optional>
 #include <string>
