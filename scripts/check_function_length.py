@@ -128,7 +128,8 @@ def function_name(header):
         return None
     if before.endswith("]"):
         return None  # a lambda at namespace scope (an initialiser)
-    m = re.search(r"(~?[\w:]+(?:\s*operator\s*[^\s(]+|operator\s*\(\s*\))?)\s*(<[^()]*>)?$", before)
+    m = re.search(r"([\w:]*operator\s*(\(\s*\)|[^\w\s(]+|\s\w+))$", before) or re.search(
+        r"(~?[\w:]+)\s*(<[^()]*>)?$", before)
     if not m:
         return None
     name = m.group(1)

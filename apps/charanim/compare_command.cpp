@@ -11,6 +11,7 @@
 #include "charanim/io/atomic_file.hpp"
 #include "charanim/io/image_io.hpp"
 #include "progress_bar.hpp"
+#include "shared_flags.hpp"
 
 namespace charanim::cli {
 namespace {
@@ -44,30 +45,16 @@ CLI::App* setup_compare(CLI::App& app, CompareCli& cli) {
                   "Write a JSON report to this file: `deformers`, one object per deformer with its "
                   "name and figures (ghosting, ratio, fold-over, temporal jump, fit rms, ms, EPE)")
       ->group(kIo);
-  cmd->add_option("--max-pixels", cli.options.animate.read.max_pixels,
-                  "Refuse pictures with more pixels than this (checked before decoding)")
-      ->capture_default_str()
-      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 40))
-      ->group(kIo);
+  add_max_pixels_flag(cmd, cli.options.animate.read, kIo);
   cmd->add_option("--sequence-frames", cli.options.sequence_frames,
                   "Frames rendered (not written) per deformer for the temporal jump")
       ->capture_default_str()
       ->check(CLI::Range(3, 240))
       ->group(kIo);
   cmd->add_flag("-q,--quiet", cli.quiet, "Print nothing on success (and no progress bar)")->group(kIo);
-  cmd->add_option("--part", cli.part,
-                  "Moving part mirrored by key pose B: auto, whole, x,y,w,h, or a mask picture")
-      ->capture_default_str()
-      ->group(kPose);
-  CLI::Option* second = cmd->add_option("--second-pose", cli.options.animate.second_pose,
-                                        "Second picture of the character (same size) instead of "
-                                        "the mirror; adds the reconstruction L1 and DIS beside")
-                            ->group(kPose);
-  cmd->add_option("--handles", cli.options.animate.handles,
-                  "Handles JSON [{\"from\":[x,y],\"to\":[x,y]}, …]: key pose B is the picture "
-                  "deformed by them")
-      ->excludes(second)
-      ->group(kPose);
+  add_part_flag(cmd, cli.part, kPose);
+  add_key_pose_flags(cmd, cli.options.animate.second_pose, cli.options.animate.handles, kPose,
+                     "adds the reconstruction L1 and DIS beside");
   cmd->add_option("--truth", cli.options.truth,
                   "True A → B flow (KITTI 16-bit PNG) for the EPE of every deformer and of DIS "
                   "(needs --second-pose)")

@@ -13,6 +13,7 @@
 #include "charanim/io/atomic_file.hpp"
 #include "charanim/pipeline/config.hpp"
 #include "charanim/version.hpp"
+#include "shared_flags.hpp"
 
 namespace charanim::cli {
 
@@ -54,16 +55,8 @@ CLI::App* setup_extract(CLI::App& app, ExtractCli& cli) {
       ->group("Input and output");
   cmd->add_option("--report", cli.report, "Write a JSON report (box, regions, timings) to this file")
       ->group("Input and output");
-  cmd->add_option("--rect", cli.rect, "Rectangle x,y,w,h around the character (replaces the automatic box)")
-      ->group("Hints");
-  cmd->add_option("--mask", cli.mask, "Rough mask of the character (white = character, black = background)")
-      ->group("Hints")
-      ->excludes("--rect");
-  cmd->add_option("--max-pixels", cli.read.max_pixels,
-                  "Refuse pictures with more pixels than this (checked before decoding)")
-      ->capture_default_str()
-      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 40))
-      ->group("Input and output");
+  add_extraction_hint_flags(cmd, cli.rect, cli.mask, "Hints");
+  add_max_pixels_flag(cmd, cli.read, "Input and output");
   cmd->add_flag("-q,--quiet", cli.quiet, "Print nothing on success")->group("Input and output");
   return cmd;
 }

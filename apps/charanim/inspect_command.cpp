@@ -4,6 +4,7 @@
 
 #include "charanim/pipeline/inspect.hpp"
 #include "progress_bar.hpp"
+#include "shared_flags.hpp"
 
 namespace charanim::cli {
 
@@ -11,24 +12,18 @@ CLI::App* setup_inspect(CLI::App& app, InspectCli& cli) {
   CLI::App* cmd = app.add_subcommand(
       "inspect", "Write pictures of every stage (matte, part, regions, contours, feature blocks, "
                  "matches, anchors) into a folder.");
-  cmd->footer("Example:\n  mkdir -p look && charanim inspect wizard.png -o look");
-  cmd->add_option("INPUT", cli.input, "Picture with a character")->required()->group("Input and output");
-  cmd->add_option("-o,--output", cli.output_dir, "Existing folder for the pictures")->required()->group("Input and output");
-  cmd->add_option("--max-pixels", cli.options.read.max_pixels, "Refuse pictures with more pixels than this")
-      ->capture_default_str()
-      ->check(CLI::Range(std::int64_t{1}, std::int64_t{1} << 40))
-      ->group("Input and output");
-  cmd->add_option("--part", cli.part, "Moving part: auto, whole, x,y,w,h, or a mask picture")
-      ->capture_default_str()
-      ->group("Key poses");
-  CLI::Option* second = cmd->add_option("--second-pose", cli.options.second_pose,
-                                        "Second picture of the character in another pose")
-                            ->group("Key poses");
-  cmd->add_option("--handles", cli.options.handles, "Handles JSON for a handle-driven key pose")
-      ->excludes(second)
-      ->group("Key poses");
-  cmd->add_option("--seed", cli.options.seed, "Seed for every random choice")->capture_default_str()->group("Key poses");
-  cmd->add_flag("-q,--quiet", cli.quiet, "Print nothing")->group("Input and output");
+  cmd->footer("Example:\n  charanim inspect wizard.png -o look");
+  const char* kIo = "Input and output";
+  const char* kPose = "Key poses";
+  cmd->add_option("INPUT", cli.input, "Picture with a character")->required()->group(kIo);
+  cmd->add_option("-o,--output", cli.output_dir, "Folder for the pictures (made when missing)")
+      ->required()
+      ->group(kIo);
+  add_max_pixels_flag(cmd, cli.options.read, kIo);
+  add_part_flag(cmd, cli.part, kPose);
+  add_key_pose_flags(cmd, cli.options.second_pose, cli.options.handles, kPose);
+  add_seed_flag(cmd, cli.options.seed, kPose);
+  cmd->add_flag("-q,--quiet", cli.quiet, "Print nothing")->group(kIo);
   return cmd;
 }
 

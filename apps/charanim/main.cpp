@@ -25,6 +25,7 @@
 #include "compare_command.hpp"
 #include "extract_command.hpp"
 #include "inspect_command.hpp"
+#include "shared_flags.hpp"
 
 namespace charanim::cli {
 namespace {
@@ -34,23 +35,16 @@ extern "C" void on_signal(int signal) {
   ::_exit(128 + signal);
 }
 
-// A one-picture run touches every page of its buffers for the first time, and each first touch
-// is a page fault: on a virtual machine (measured here: 8–9 µs per 4 KiB page) that was about a
-// fifth of `extract`'s time. Two settings of glibc's allocator (mallopt):
+// A run touches every page of its buffers for the first time, and on a virtual machine those
+// page faults are a large share of the time. Two settings of glibc's allocator (mallopt):
 //  - blocks up to 64 MiB (32 MiB where an older glibc refuses more) come from the heap, not from
 //    fresh mmap pages, and freed memory goes back to the system only above kHeapReserve +
-//    256 MiB of free top, so a buffer freed by one stage is the next stage's without new faults.
-//    Measured alone, when the trim threshold was 256 MiB (median of 7 runs on
-//    ../shared/data/masks: grabcut_person7 361 → 305 ms, alphamatting_GT04 481 → 438 ms,
-//    grabcut_106024 839 → 624 ms), for a peak resident size 4% higher;
+//    256 MiB of free top, so a buffer freed by one stage is the next stage's without new faults;
 //  - the heap's first kHeapReserve bytes are set aside at once (address space, counted as
 //    committed memory where overcommit is strict; nothing is touched) and marked for transparent
-//    huge pages (madvise MADV_HUGEPAGE, used by the kernel when its THP mode is "madvise" or
-//    "always"), and every thread allocates from that one heap (M_ARENA_MAX 1; glibc would give
-//    each thread an arena of its own, with 4 KiB pages): one fault per 2 MiB instead of one per
-//    4 KiB. Measured on 2 cores, where the threads allocate rarely and in large blocks.
-// The second, on grabcut_65019 of masks/ (median of 5 runs, `/usr/bin/time -f %R`): 16,100 →
-// 6,800 minor faults, extraction 333 → 275 ms, peak resident size unchanged (128 → 123 MB).
+//    huge pages (madvise MADV_HUGEPAGE, used when the kernel's THP mode is "madvise" or
+//    "always"), and every thread allocates from that one heap (M_ARENA_MAX 1): one fault per
+//    2 MiB instead of one per 4 KiB.
 // Where the kernel has no transparent huge pages the advice is ignored; where the heap cannot
 // grow (brk refused), malloc falls back to mmap and nothing is advised.
 void tune_allocator() {
@@ -77,13 +71,6 @@ void tune_allocator() {
     madvise(reinterpret_cast<void*>(from), static_cast<std::size_t>(end - from), MADV_HUGEPAGE);
 #endif
 #endif
-}
-
-std::string one_line(std::string s) {
-  for (char& c : s)
-    if (c == '\n' || c == '\r') c = ' ';
-  while (!s.empty() && s.back() == ' ') s.pop_back();
-  return s;
 }
 
 }  // namespace

@@ -14,6 +14,19 @@
 #include "charanim/core/options.hpp"
 
 namespace charanim {
+namespace {
+
+// Smallest face side searched, × the character box's short side: smaller finds are noise.
+constexpr double kMinFaceFraction = 0.06;
+// The head region around a detected face (the cascades frame the face, not hair and chin):
+// width and height × the face's, centre raised by this × the face's height.
+constexpr double kHeadWidth = 1.7;
+constexpr double kHeadHeight = 1.9;
+constexpr double kHeadRaise = 0.22;
+// Soft edge of the part mask, × the part's short side: hides the seam where the part moves.
+constexpr double kFeather = 0.08;
+
+}  // namespace
 
 std::optional<std::string> PartOptions::validate() const {
   if (mode == PartMode::rect && (rect.width <= 0 || rect.height <= 0 || rect.x < 0 || rect.y < 0 ||
@@ -23,12 +36,7 @@ std::optional<std::string> PartOptions::validate() const {
   if (mode == PartMode::mask && (mask.empty() || mask.type() != CV_8UC1)) {
     return std::string("part mask must be a single-channel 8-bit picture");
   }
-  return first_problem({check_range("min_face_fraction", min_face_fraction, 0.0, 1.0),
-                        check_range("head_width", head_width, 1.0, 4.0),
-                        check_range("head_height", head_height, 1.0, 4.0),
-                        check_range("head_raise", head_raise, -1.0, 1.0),
-                        check_range("feather", feather, 0.0, 0.5),
-                        check_range("neck_ratio", neck_ratio, 0.0, 1.0)});
+  return check_range("neck_ratio", neck_ratio, 0.0, 1.0);
 }
 
 PartOptions parse_part(const std::string& value) {
@@ -174,7 +182,7 @@ MovingPart choose_moving_part(const Image& image, const Matte& matte, const Part
       cv::cvtColor(image.bgr, grey, cv::COLOR_BGR2GRAY);
       cv::equalizeHist(grey, grey);
       const int min_side = std::max(
-          16, static_cast<int>(options.min_face_fraction * std::min(matte.box.width, matte.box.height)));
+          16, static_cast<int>(kMinFaceFraction * std::min(matte.box.width, matte.box.height)));
       const std::vector<cv::Rect> faces = detect_faces(grey, matte.box & frame, min_side, options.cascade_dir);
       const int character = cv::countNonZero(matte.alpha >= 128);
       part.kind = "whole";
@@ -185,9 +193,9 @@ MovingPart choose_moving_part(const Image& image, const Matte& matte, const Part
         const cv::Rect& face = faces[k];
         cv::Mat head_mask = cv::Mat::zeros(image.size(), CV_8UC1);
         const cv::Point2d c(face.x + face.width / 2.0,
-                            face.y + face.height / 2.0 - options.head_raise * face.height);
-        const cv::Size2d axes(options.head_width * face.width / 2.0,
-                              options.head_height * face.height / 2.0);
+                            face.y + face.height / 2.0 - kHeadRaise * face.height);
+        const cv::Size2d axes(kHeadWidth * face.width / 2.0,
+                              kHeadHeight * face.height / 2.0);
         cv::ellipse(head_mask, cv::RotatedRect(c, cv::Size2f(2 * axes.width, 2 * axes.height), 0),
                     255, cv::FILLED);
         head_mask &= matte.alpha > 0;
@@ -234,7 +242,7 @@ MovingPart choose_moving_part(const Image& image, const Matte& matte, const Part
   std::vector<cv::Point> pts;
   cv::findNonZero(hard, pts);
   part.box = cv::boundingRect(pts);
-  part.mask = feathered(hard, options.feather * std::min(part.box.width, part.box.height));
+  part.mask = feathered(hard, kFeather * std::min(part.box.width, part.box.height));
   return part;
 }
 

@@ -15,19 +15,14 @@
 namespace charanim {
 namespace fs = std::filesystem;
 
-std::string to_string(GifPalette palette) {
-  return palette == GifPalette::global ? "global" : "per-frame";
-}
+std::string to_string(GifPalette palette) { return enum_name(palette); }
 
 std::optional<GifPalette> parse_gif_palette(const std::string& name) {
-  if (name == "global") return GifPalette::global;
-  if (name == "per-frame") return GifPalette::per_frame;
-  return std::nullopt;
+  return enum_from_name<GifPalette>(name);
 }
 
 std::optional<std::string> GifOptions::validate() const {
-  return first_problem({check_range("gif dithering", dithering, 0.0, 1.0),
-                        check_range("gif speed", speed, 1, 10)});
+  return check_range("gif dithering", dithering, 0.0, 1.0);
 }
 
 std::optional<std::string> WebpOptions::validate() const {
@@ -49,28 +44,15 @@ std::optional<std::string> WriterOptions::validate() const {
   return first_problem({gif.validate(), webp.validate(), mp4.validate()});
 }
 
-std::string to_string(OutputFormat format) {
-  switch (format) {
-    case OutputFormat::gif: return "gif";
-    case OutputFormat::webp: return "webp";
-    case OutputFormat::mp4: return "mp4";
-    case OutputFormat::png: return "png";
-    case OutputFormat::null: return "null";
-  }
-  return "unknown";
-}
+std::string to_string(OutputFormat format) { return enum_name(format); }
 
-std::string extension_of(OutputFormat format) { return "." + to_string(format); }
+std::string extension_of(OutputFormat format) { return std::string(".").append(enum_name(format)); }
 
 std::optional<OutputFormat> parse_output_format(const std::string& name) {
   std::string n = name;
   std::transform(n.begin(), n.end(), n.begin(), [](unsigned char c) { return std::tolower(c); });
   if (!n.empty() && n[0] == '.') n.erase(0, 1);
-  for (OutputFormat f : {OutputFormat::gif, OutputFormat::webp, OutputFormat::mp4,
-                         OutputFormat::png, OutputFormat::null}) {
-    if (n == to_string(f)) return f;
-  }
-  return std::nullopt;
+  return enum_from_name<OutputFormat>(n);
 }
 
 OutputFormat format_from_path(const fs::path& path) {

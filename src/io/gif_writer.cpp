@@ -14,6 +14,12 @@
 #include "charanim/core/options.hpp"
 
 namespace charanim {
+namespace {
+
+// libimagequant's speed, 1 (best) – 10 (fastest): its default, the balance its authors chose.
+constexpr int kQuantizeSpeed = 4;
+
+}  // namespace
 
 struct GifWriter::State {
   GifFileType* gif = nullptr;
@@ -88,7 +94,7 @@ GifWriter::GifWriter(const std::filesystem::path& path, const AnimationSpec& spe
   if (!state_->gif) fail(file_, gif_error(err));
   EGifSetGifVersion(state_->gif, true);
   state_->attr = liq_attr_create();
-  liq_set_speed(state_->attr, options_.speed);
+  liq_set_speed(state_->attr, kQuantizeSpeed);
   liq_set_quality(state_->attr, 0, quality < 0 ? 90 : quality);
   liq_set_max_colors(state_->attr, 255);  // index 255 (or the first free one) is transparent
 }

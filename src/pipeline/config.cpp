@@ -126,11 +126,6 @@ template <class V> void fields(V& v, PartOptions& o) {
   v("rect", o.rect);
   v("mask", o.mask);
   v("cascade_dir", o.cascade_dir);
-  v("min_face_fraction", o.min_face_fraction);
-  v("head_width", o.head_width);
-  v("head_height", o.head_height);
-  v("head_raise", o.head_raise);
-  v("feather", o.feather);
   v("neck_ratio", o.neck_ratio);
 }
 
@@ -245,10 +240,6 @@ template <class V> void fields(V& v, InverseMapOptions& o) {
 template <class V> void fields(V& v, BackgroundOptions& o) {
   v("plate", o.plate);
   v("fill", o.fill);
-  v("working_size", o.working_size);
-  v("exemplar_size", o.exemplar_size);
-  v("hole_grow", o.hole_grow);
-  v("inpaint_radius", o.inpaint_radius);
 }
 
 template <class V> void fields(V& v, Schedule& o) {
@@ -263,7 +254,6 @@ template <class V> void fields(V& v, Schedule& o) {
 template <class V> void fields(V& v, GifOptions& o) {
   v("palette", o.palette);
   v("dithering", o.dithering);
-  v("speed", o.speed);
 }
 
 template <class V> void fields(V& v, WebpOptions& o) { v("method", o.method); }
@@ -302,31 +292,21 @@ template <class V> void fields(V& v, AnimateOptions& o) {
   v("seed", o.seed);
 }
 
-// ---- Enum names ---------------------------------------------------------------------------------
+}  // namespace
 
-template <class E> struct EnumNames;
-#define CHARANIM_ENUM_NAMES(E, ...)                                        \
-  template <> struct EnumNames<E> {                                        \
-    static constexpr std::pair<E, const char*> table[] = {__VA_ARGS__};    \
-  }
+// ---- Enum names ---------------------------------------------------------------------------------
+// DeformerKind, LoopMode, Easing, GifPalette and OutputFormat are named beside their enums; these
+// are named only by the config file.
+
 CHARANIM_ENUM_NAMES(PartMode, {PartMode::automatic, "auto"}, {PartMode::whole, "whole"},
                     {PartMode::rect, "rect"}, {PartMode::mask, "mask"});
-CHARANIM_ENUM_NAMES(DeformerKind, {DeformerKind::erbf, "erbf"}, {DeformerKind::rbf, "rbf"},
-                    {DeformerKind::mls_rigid, "mls-rigid"}, {DeformerKind::mls_similarity, "mls-similarity"},
-                    {DeformerKind::mls_affine, "mls-affine"}, {DeformerKind::tps, "tps"});
 CHARANIM_ENUM_NAMES(MlsTransform, {MlsTransform::affine, "affine"}, {MlsTransform::similarity, "similarity"},
                     {MlsTransform::rigid, "rigid"});
 CHARANIM_ENUM_NAMES(KernelShape, {KernelShape::elliptic, "elliptic"}, {KernelShape::circular, "circular"});
 CHARANIM_ENUM_NAMES(RobustLoss, {RobustLoss::none, "none"}, {RobustLoss::huber, "huber"},
                     {RobustLoss::cauchy, "cauchy"});
-CHARANIM_ENUM_NAMES(LoopMode, {LoopMode::pingpong, "pingpong"}, {LoopMode::forward, "forward"},
-                    {LoopMode::once, "once"});
-CHARANIM_ENUM_NAMES(Easing, {Easing::linear, "linear"}, {Easing::smooth, "smooth"});
-CHARANIM_ENUM_NAMES(GifPalette, {GifPalette::global, "global"}, {GifPalette::per_frame, "per-frame"});
-CHARANIM_ENUM_NAMES(OutputFormat, {OutputFormat::gif, "gif"}, {OutputFormat::webp, "webp"},
-                    {OutputFormat::mp4, "mp4"}, {OutputFormat::png, "png"},
-                    {OutputFormat::null, "null"});
-#undef CHARANIM_ENUM_NAMES
+
+namespace {
 
 // ---- Pictures as base64 PNG ---------------------------------------------------------------------
 
@@ -540,6 +520,15 @@ void load_config_file(const fs::path& path, AnimateOptions& options) {
   } catch (const Error& e) {
     throw Error(e.code(), "'" + path.string() + "': " + e.what());
   }
+}
+
+void apply_fast_fit(AnimateOptions& options) {
+  ErbfOptions defaults, fast = ErbfOptions::fast();
+  const ordered_json from = Writer::encode(defaults), to = Writer::encode(fast);
+  json changed = json::object();
+  for (const auto& item : to.items())
+    if (from.at(item.key()) != item.value()) changed[item.key()] = item.value();
+  Reader::decode(changed, options.fit, "fit");
 }
 
 void save_config_file(const fs::path& path, const AnimateOptions& options) {

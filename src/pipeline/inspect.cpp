@@ -77,112 +77,139 @@ void draw_blocks(cv::Mat& img, const std::vector<FeatureBlock>& blocks, const st
   }
 }
 
+// The output folder, made (with its parents) when it does not exist yet.
+void make_folder(const fs::path& dir) {
+  std::error_code ec;
+  if (fs::is_directory(dir, ec)) return;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir, ec)) {
+    throw Error(ErrorCode::input, "cannot write into '" + dir.string() + "': " +
+                                      (ec ? ec.message() : std::string("not a folder")));
+  }
+}
+
+cv::Point title_at(const Style& st) { return cv::Point(st.thick, static_cast<int>(24 * st.font)); }
+
+// 1: matte outline, box and moving part.
+cv::Mat matte_picture(const Preparation& prep, const Style& st) {
+  cv::Mat img = prep.image.bgr.clone();
+  cv::Mat tint(img.size(), CV_8UC3, cv::Scalar(0, 220, 255));
+  cv::Mat part_mask = prep.poses.part.mask >= 128;
+  cv::Mat blended;
+  cv::addWeighted(img, 0.7, tint, 0.3, 0, blended);
+  blended.copyTo(img, part_mask);
+  std::vector<std::vector<cv::Point>> outline;
+  cv::findContours(prep.matte.alpha >= 128, outline, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  cv::drawContours(img, outline, -1, cv::Scalar(0, 255, 0), st.thin, cv::LINE_AA);
+  cv::rectangle(img, prep.matte.box, cv::Scalar(255, 0, 0), st.thin);
+  cv::rectangle(img, prep.poses.part.box, cv::Scalar(0, 200, 255), st.thin);
+  label(img, "matte: " + prep.matte.source + "; part: " + prep.poses.part.kind + " (" + prep.poses.part.reason + ")",
+        title_at(st), st, cv::Scalar(255, 255, 255));
+  return img;
+}
+
+// 2: regions and contours of A.
+cv::Mat regions_picture(const Preparation& prep, const Correspondence* corr, const Style& st) {
+  cv::Mat img = dimmed(prep.image.bgr);
+  if (!prep.matte.regions.empty()) {
+    for (int y = 0; y < img.rows; ++y)
+      for (int x = 0; x < img.cols; ++x) {
+        const int k = prep.matte.regions.at<int>(y, x);
+        if (k <= 0) continue;
+        const cv::Scalar c = hue(k);
+        cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+        for (int ch = 0; ch < 3; ++ch) p[ch] = static_cast<std::uint8_t>(0.5 * p[ch] + 0.5 * c[ch]);
+      }
+  }
+  if (corr) {
+    for (std::size_t i = 0; i < corr->contours_a.size(); ++i) {
+      draw_contour(img, corr->contours_a[i], i == 0 ? cv::Scalar(255, 255, 255) : cv::Scalar(0, 255, 255), st.thin);
+    }
+  }
+  label(img, prep.matte.regions.empty() ? "no region map; silhouette only" : "regions and contours",
+        title_at(st), st, cv::Scalar(255, 255, 255));
+  return img;
+}
+
+// 3: feature blocks with scores.
+cv::Mat blocks_picture(const Preparation& prep, const Correspondence& corr, const Style& st) {
+  cv::Mat img = dimmed(prep.image.bgr);
+  for (const Contour& c : corr.contours_a) draw_contour(img, c, cv::Scalar(200, 200, 200), st.thin);
+  draw_blocks(img, corr.blocks_a, corr.contours_a, st, true);
+  return img;
+}
+
+// 4: A | B with lines between matched blocks.
+cv::Mat matches_picture(const Preparation& prep, const Correspondence& corr, const Style& st) {
+  const cv::Mat& picture = prep.image.bgr;
+  cv::Mat a = dimmed(picture), b = dimmed(prep.poses.b.bgr);
+  for (const Contour& c : corr.contours_a) draw_contour(a, c, cv::Scalar(200, 200, 200), st.thin);
+  for (const Contour& c : corr.contours_b) draw_contour(b, c, cv::Scalar(200, 200, 200), st.thin);
+  draw_blocks(a, corr.blocks_a, corr.contours_a, st, false);
+  draw_blocks(b, corr.blocks_b, corr.contours_b, st, false);
+  cv::Mat img;
+  cv::hconcat(a, b, img);
+  const cv::Point offset(picture.cols, 0);
+  for (const BlockMatch& m : corr.matching.matches) {
+    const cv::Point pa = pt(corr.blocks_a[static_cast<std::size_t>(m.a)].position);
+    const cv::Point pb = pt(corr.blocks_b[static_cast<std::size_t>(m.b)].position) + offset;
+    cv::line(img, pa, pb, hue(m.a), st.thin, cv::LINE_AA);
+    if (m.mirrored) label(img, "mirrored", (pa + pb) / 2, st, hue(m.a));
+  }
+  label(img, "A", title_at(st), st, cv::Scalar(255, 255, 255));
+  label(img, "B", offset + title_at(st), st, cv::Scalar(255, 255, 255));
+  return img;
+}
+
+// 5: anchors with their displacement arrows, coloured by source.
+cv::Mat anchors_picture(const Preparation& prep, const Correspondence* corr, const Style& st) {
+  cv::Mat img = dimmed(prep.image.bgr);
+  const Anchors& an = prep.anchors;
+  for (Eigen::Index i = 0; i < an.size(); ++i) {
+    const int s = corr ? static_cast<int>(corr->source[static_cast<std::size_t>(i)]) : 5;
+    const cv::Point p0 = pt(an.from.row(i).transpose()), p1 = pt(an.to.row(i).transpose());
+    if (p0 == p1) {
+      cv::circle(img, p0, st.thin, kSourceColour[s], cv::FILLED, cv::LINE_AA);
+    } else {
+      cv::arrowedLine(img, p0, p1, kSourceColour[s], st.thin, cv::LINE_AA, 0, 0.2);
+    }
+  }
+  int y = static_cast<int>(24 * st.font);
+  for (int s = 0; s < 6; ++s) {
+    label(img, to_string(static_cast<AnchorSource>(s)), cv::Point(st.thick, y), st, kSourceColour[s]);
+    y += static_cast<int>(28 * st.font);
+  }
+  return img;
+}
+
+// 6: the two key poses side by side.
+cv::Mat poses_picture(const Preparation& prep) {
+  cv::Mat img;
+  cv::hconcat(prep.image.bgr, prep.poses.b.bgr, img);
+  return img;
+}
+
 }  // namespace
 
 std::vector<fs::path> inspect_file(const fs::path& input, const fs::path& dir, const AnimateOptions& options,
                                    Progress& progress) {
   ensure_valid(options);
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) {
-    throw Error(ErrorCode::input, "cannot write into '" + dir.string() + "': no such folder");
-  }
+  make_folder(dir);
   AnimateReport report;
   const Preparation prep = prepare_poses(input, dir / "inspect", options, progress, report);
-  const cv::Mat& picture = prep.image.bgr;
-  const Style st = style_for(picture.size());
+  const Style st = style_for(prep.image.bgr.size());
+  const Correspondence* corr = prep.correspondence ? &*prep.correspondence : nullptr;
   std::vector<fs::path> written;
-  auto save = [&](const std::string& name, const cv::Mat& img) {
+  const auto save = [&](const std::string& name, const cv::Mat& img) {
     write_png(dir / name, img);
     written.push_back(dir / name);
   };
-
-  {  // 1: matte outline, box and moving part.
-    cv::Mat img = picture.clone();
-    cv::Mat tint(img.size(), CV_8UC3, cv::Scalar(0, 220, 255));
-    cv::Mat part_mask = prep.poses.part.mask >= 128;
-    cv::Mat blended;
-    cv::addWeighted(img, 0.7, tint, 0.3, 0, blended);
-    blended.copyTo(img, part_mask);
-    std::vector<std::vector<cv::Point>> outline;
-    cv::findContours(prep.matte.alpha >= 128, outline, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
-    cv::drawContours(img, outline, -1, cv::Scalar(0, 255, 0), st.thin, cv::LINE_AA);
-    cv::rectangle(img, prep.matte.box, cv::Scalar(255, 0, 0), st.thin);
-    cv::rectangle(img, prep.poses.part.box, cv::Scalar(0, 200, 255), st.thin);
-    label(img, "matte: " + prep.matte.source + "; part: " + prep.poses.part.kind + " (" + prep.poses.part.reason + ")",
-          cv::Point(st.thick, static_cast<int>(24 * st.font)), st, cv::Scalar(255, 255, 255));
-    save("1-matte.png", img);
-  }
-  const Correspondence* corr = prep.correspondence ? &*prep.correspondence : nullptr;
-  {  // 2: regions and contours of A.
-    cv::Mat img = dimmed(picture);
-    if (!prep.matte.regions.empty()) {
-      for (int y = 0; y < img.rows; ++y)
-        for (int x = 0; x < img.cols; ++x) {
-          const int k = prep.matte.regions.at<int>(y, x);
-          if (k <= 0) continue;
-          const cv::Scalar c = hue(k);
-          cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
-          for (int ch = 0; ch < 3; ++ch) p[ch] = static_cast<std::uint8_t>(0.5 * p[ch] + 0.5 * c[ch]);
-        }
-    }
-    if (corr) {
-      for (std::size_t i = 0; i < corr->contours_a.size(); ++i) {
-        draw_contour(img, corr->contours_a[i], i == 0 ? cv::Scalar(255, 255, 255) : cv::Scalar(0, 255, 255), st.thin);
-      }
-    }
-    label(img, prep.matte.regions.empty() ? "no region map; silhouette only" : "regions and contours",
-          cv::Point(st.thick, static_cast<int>(24 * st.font)), st, cv::Scalar(255, 255, 255));
-    save("2-regions.png", img);
-  }
-  if (corr) {  // 3: feature blocks with scores.
-    cv::Mat img = dimmed(picture);
-    for (const Contour& c : corr->contours_a) draw_contour(img, c, cv::Scalar(200, 200, 200), st.thin);
-    draw_blocks(img, corr->blocks_a, corr->contours_a, st, true);
-    save("3-blocks.png", img);
-  }
-  if (corr) {  // 4: A | B with lines between matched blocks.
-    cv::Mat a = dimmed(picture), b = dimmed(prep.poses.b.bgr);
-    for (const Contour& c : corr->contours_a) draw_contour(a, c, cv::Scalar(200, 200, 200), st.thin);
-    for (const Contour& c : corr->contours_b) draw_contour(b, c, cv::Scalar(200, 200, 200), st.thin);
-    draw_blocks(a, corr->blocks_a, corr->contours_a, st, false);
-    draw_blocks(b, corr->blocks_b, corr->contours_b, st, false);
-    cv::Mat img;
-    cv::hconcat(a, b, img);
-    const cv::Point offset(picture.cols, 0);
-    for (const BlockMatch& m : corr->matching.matches) {
-      const cv::Point pa = pt(corr->blocks_a[static_cast<std::size_t>(m.a)].position);
-      const cv::Point pb = pt(corr->blocks_b[static_cast<std::size_t>(m.b)].position) + offset;
-      cv::line(img, pa, pb, hue(m.a), st.thin, cv::LINE_AA);
-      if (m.mirrored) label(img, "mirrored", (pa + pb) / 2, st, hue(m.a));
-    }
-    label(img, "A", cv::Point(st.thick, static_cast<int>(24 * st.font)), st, cv::Scalar(255, 255, 255));
-    label(img, "B", offset + cv::Point(st.thick, static_cast<int>(24 * st.font)), st, cv::Scalar(255, 255, 255));
-    save("4-matches.png", img);
-  }
-  {  // 5: anchors with their displacement arrows, coloured by source.
-    cv::Mat img = dimmed(picture);
-    const Anchors& an = prep.anchors;
-    for (Eigen::Index i = 0; i < an.size(); ++i) {
-      const int s = corr ? static_cast<int>(corr->source[static_cast<std::size_t>(i)]) : 5;
-      const cv::Point p0 = pt(an.from.row(i).transpose()), p1 = pt(an.to.row(i).transpose());
-      if (p0 == p1) {
-        cv::circle(img, p0, st.thin, kSourceColour[s], cv::FILLED, cv::LINE_AA);
-      } else {
-        cv::arrowedLine(img, p0, p1, kSourceColour[s], st.thin, cv::LINE_AA, 0, 0.2);
-      }
-    }
-    int y = static_cast<int>(24 * st.font);
-    for (int s = 0; s < 6; ++s) {
-      label(img, to_string(static_cast<AnchorSource>(s)), cv::Point(st.thick, y), st, kSourceColour[s]);
-      y += static_cast<int>(28 * st.font);
-    }
-    save("5-anchors.png", img);
-  }
-  {  // 6: the two key poses side by side.
-    cv::Mat a = picture.clone(), b = prep.poses.b.bgr.clone(), img;
-    cv::hconcat(a, b, img);
-    save("6-poses.png", img);
-  }
+  save("1-matte.png", matte_picture(prep, st));
+  save("2-regions.png", regions_picture(prep, corr, st));
+  if (corr) save("3-blocks.png", blocks_picture(prep, *corr, st));
+  if (corr) save("4-matches.png", matches_picture(prep, *corr, st));
+  save("5-anchors.png", anchors_picture(prep, corr, st));
+  save("6-poses.png", poses_picture(prep));
   return written;
 }
 

@@ -23,9 +23,9 @@ nlohmann::json folds_json(const FoldReport& f) {
           {"damping", f.damping}, {"worst_jacobian_before", f.worst_jacobian_before},
           {"worst_jacobian_after", f.worst_jacobian_after}};
 }
-}  // namespace
 
-std::string to_json(const AnimateReport& r) {
+
+nlohmann::json report_json(const AnimateReport& r) {
   nlohmann::json j;
   j["version"] = r.version;
   j["input"] = {{"path", r.input_path}, {"width", r.width}, {"height", r.height}};
@@ -52,7 +52,23 @@ std::string to_json(const AnimateReport& r) {
                   {"crossdissolve_ghosting_mid", optional_number(r.crossdissolve_ghosting_mid)},
                   {"temporal_jump", optional_number(r.temporal_jump)}};
   j["output"] = {{"path", r.output_path}, {"format", r.output_format}, {"bytes", r.output_bytes}};
-  return j.dump(2) + "\n";
+  return j;
+}
+
+}  // namespace
+
+std::string to_json(const AnimateReport& report) { return report_json(report).dump(2) + "\n"; }
+
+std::string to_json(const std::vector<BatchEntry>& entries) {
+  nlohmann::ordered_json all = nlohmann::ordered_json::array();
+  for (const BatchEntry& e : entries) {
+    if (e.report) {
+      all.push_back(nlohmann::ordered_json(report_json(*e.report)));
+    } else {
+      all.push_back({{"input", e.input}, {"error", e.error}, {"exit_code", e.exit_code}});
+    }
+  }
+  return all.dump(2) + "\n";
 }
 
 }  // namespace charanim

@@ -7,34 +7,13 @@
 
 namespace charanim {
 
-std::string to_string(LoopMode mode) {
-  switch (mode) {
-    case LoopMode::pingpong: return "pingpong";
-    case LoopMode::forward: return "forward";
-    case LoopMode::once: return "once";
-  }
-  return "unknown";
-}
+std::string to_string(LoopMode mode) { return enum_name(mode); }
 
-std::string to_string(Easing easing) {
-  switch (easing) {
-    case Easing::linear: return "linear";
-    case Easing::smooth: return "smooth";
-  }
-  return "unknown";
-}
+std::string to_string(Easing easing) { return enum_name(easing); }
 
-std::optional<LoopMode> parse_loop_mode(const std::string& name) {
-  for (LoopMode m : {LoopMode::pingpong, LoopMode::forward, LoopMode::once})
-    if (name == to_string(m)) return m;
-  return std::nullopt;
-}
+std::optional<LoopMode> parse_loop_mode(const std::string& name) { return enum_from_name<LoopMode>(name); }
 
-std::optional<Easing> parse_easing(const std::string& name) {
-  for (Easing e : {Easing::linear, Easing::smooth})
-    if (name == to_string(e)) return e;
-  return std::nullopt;
-}
+std::optional<Easing> parse_easing(const std::string& name) { return enum_from_name<Easing>(name); }
 
 double Schedule::effective_fps() const { return duration > 0 ? frames / duration : fps; }
 

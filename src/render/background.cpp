@@ -11,6 +11,19 @@
 #include "charanim/core/options.hpp"
 
 namespace charanim {
+namespace {
+
+// Long side at which the diffusion fill is solved: the fill is smooth, so a reduced copy loses
+// nothing visible.
+constexpr int kDiffusionSize = 512;
+// Long side at which the exemplar patches are found: shift-map's cost grows fast with size.
+constexpr int kExemplarSize = 256;
+// The hole is the character grown by this × the long side, so that no edge colour is kept.
+constexpr double kHoleGrow = 0.01;
+// cv::inpaint's neighbourhood radius, in pixels at the reduced size.
+constexpr double kInpaintRadius = 5;
+
+}  // namespace
 
 std::optional<std::string> BackgroundOptions::validate() const {
   if (plate.empty()) return std::string("background must not be empty");
@@ -24,10 +37,7 @@ std::optional<std::string> BackgroundOptions::validate() const {
   if (fill != "exemplar" && fill != "telea") {
     return "background fill must be exemplar or telea, not \"" + fill + "\"";
   }
-  return first_problem({check_range("background working_size", working_size, 16, 1 << 16),
-                        check_range("background exemplar_size", exemplar_size, 16, 4096),
-                        check_range("background hole_grow", hole_grow, 0.0, 0.5),
-                        check_range("background inpaint_radius", inpaint_radius, 0.5, 100.0)});
+  return std::nullopt;
 }
 
 PlateSpec parse_plate(const std::string& plate) {
@@ -90,8 +100,7 @@ namespace {
 // by Telea's diffusion or, with `exemplar`, by shift-map inpainting (He & Sun, "Statistics of
 // patch offsets for image completion", ECCV 2012; in CIE Lab, as xphoto expects for colour),
 // then brought back to the picture's size.
-cv::Mat filled_at(const cv::Mat& bgr, const cv::Mat& hole, int size, bool exemplar,
-                  double inpaint_radius) {
+cv::Mat filled_at(const cv::Mat& bgr, const cv::Mat& hole, int size, bool exemplar) {
   const double scale = std::min(1.0, static_cast<double>(size) / std::max(bgr.cols, bgr.rows));
   cv::Mat small, small_hole, filled;
   cv::resize(bgr, small, cv::Size(), scale, scale, cv::INTER_AREA);
@@ -104,7 +113,7 @@ cv::Mat filled_at(const cv::Mat& bgr, const cv::Mat& hole, int size, bool exempl
     cv::xphoto::inpaint(lab, small_hole == 0, lab_filled, cv::xphoto::INPAINT_SHIFTMAP);
     cv::cvtColor(lab_filled, filled, cv::COLOR_Lab2BGR);
   } else {
-    cv::inpaint(small, small_hole, filled, inpaint_radius, cv::INPAINT_TELEA);
+    cv::inpaint(small, small_hole, filled, kInpaintRadius, cv::INPAINT_TELEA);
   }
   cv::Mat up;
   cv::resize(filled, up, bgr.size(), 0, 0, cv::INTER_CUBIC);
@@ -116,7 +125,7 @@ cv::Mat filled_at(const cv::Mat& bgr, const cv::Mat& hole, int size, bool exempl
 cv::Mat inpaint_background(const cv::Mat& bgr, const cv::Mat& alpha, const BackgroundOptions& o) {
   CHARANIM_ASSERT(bgr.type() == CV_8UC3 && alpha.type() == CV_8UC1 && alpha.size() == bgr.size());
   const int long_side = std::max(bgr.cols, bgr.rows);
-  const int grow = std::max(1, static_cast<int>(std::lround(o.hole_grow * long_side)));
+  const int grow = std::max(1, static_cast<int>(std::lround(kHoleGrow * long_side)));
   cv::Mat hole;
   cv::dilate(alpha > 0, hole, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * grow + 1, 2 * grow + 1}));
   const int k = 2 * grow + 1;
@@ -126,12 +135,12 @@ cv::Mat inpaint_background(const cv::Mat& bgr, const cv::Mat& alpha, const Backg
   // the first one too. The exemplar fill only where the character is opaque, away from its
   // edge: hidden until the character moves off it, and then texture (rock, grass, hair) rather
   // than a smooth smear; patches copied from elsewhere would stand out as a seam in the band.
-  cv::Mat fill = filled_at(bgr, hole, o.working_size, false, o.inpaint_radius);
+  cv::Mat fill = filled_at(bgr, hole, kDiffusionSize, false);
   if (o.fill == "exemplar") {
     cv::Mat core;
     cv::erode(alpha == 255, core, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
     if (cv::countNonZero(core) > 0) {
-      const cv::Mat patches = filled_at(bgr, hole, o.exemplar_size, true, o.inpaint_radius);
+      const cv::Mat patches = filled_at(bgr, hole, kExemplarSize, true);
       cv::Mat core_weight;  // 0 … 1: how much of the exemplar fill
       core.convertTo(core_weight, CV_32F, 1.0 / 255.0);
       cv::GaussianBlur(core_weight, core_weight, cv::Size(k, k), 0);

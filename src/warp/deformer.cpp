@@ -9,28 +9,10 @@
 
 namespace charanim {
 
-const char* to_string(DeformerKind kind) {
-  switch (kind) {
-    case DeformerKind::erbf:
-      return "erbf";
-    case DeformerKind::rbf:
-      return "rbf";
-    case DeformerKind::mls_rigid:
-      return "mls-rigid";
-    case DeformerKind::mls_similarity:
-      return "mls-similarity";
-    case DeformerKind::mls_affine:
-      return "mls-affine";
-    case DeformerKind::tps:
-      return "tps";
-  }
-  return "erbf";
-}
+const char* to_string(DeformerKind kind) { return enum_name(kind); }
 
 std::optional<DeformerKind> try_parse_deformer_kind(std::string_view name) {
-  for (DeformerKind k : kDeformerKinds)
-    if (name == to_string(k)) return k;
-  return std::nullopt;
+  return enum_from_name<DeformerKind>(name);
 }
 
 DeformerKind parse_deformer_kind(std::string_view name) {

@@ -22,11 +22,6 @@ struct PartOptions {
   cv::Rect rect;                        // for PartMode::rect, in pixels
   cv::Mat mask;                         // for PartMode::mask, CV_8UC1 the picture's size
   std::string cascade_dir = "/usr/share/opencv4/haarcascades";  // opencv-data's cascades
-  double min_face_fraction = 0.06;      // smallest face side, × the character box's short side
-  double head_width = 1.7;              // head region width, × the detected face's width
-  double head_height = 1.9;             // head region height, × the face's height
-  double head_raise = 0.22;             // head centre above the face centre, × face height
-  double feather = 0.08;                // soft edge of the part mask, × the part's short side
   // No face found: the head is the silhouette above a neck, a row at most this × as wide as the
   // widest rows above and below it (0 = never; a drawn face is no photographed one)
   double neck_ratio = 0.3;

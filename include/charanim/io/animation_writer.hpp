@@ -19,9 +19,14 @@
 
 #include <opencv2/core.hpp>
 
+#include "charanim/core/enum_names.hpp"
+
 namespace charanim {
 
 enum class OutputFormat { gif, webp, mp4, png, null };
+CHARANIM_ENUM_NAMES(OutputFormat, {OutputFormat::gif, "gif"}, {OutputFormat::webp, "webp"},
+                    {OutputFormat::mp4, "mp4"}, {OutputFormat::png, "png"},
+                    {OutputFormat::null, "null"});
 
 // "gif" / "webp" / "mp4" / "png" / "null".
 std::string to_string(OutputFormat format);
@@ -44,13 +49,13 @@ enum class GifPalette {
   global,     // one palette for the whole file, from the palette samples (or the first frame)
   per_frame,  // a palette for each frame's changed area
 };
+CHARANIM_ENUM_NAMES(GifPalette, {GifPalette::global, "global"}, {GifPalette::per_frame, "per-frame"});
 std::string to_string(GifPalette palette);
 std::optional<GifPalette> parse_gif_palette(const std::string& name);
 
 struct GifOptions {
   GifPalette palette = GifPalette::global;  // global or per-frame palettes
   double dithering = 1.0;  // Floyd–Steinberg dithering level, 0 (none) – 1 (full)
-  int speed = 4;           // libimagequant speed 1 (best) – 10 (fastest)
   std::optional<std::string> validate() const;
 };
 

@@ -25,6 +25,10 @@ void apply_config_json(const std::string& text, AnimateOptions& options);
 // as apply_config_json().
 void load_config_file(const std::filesystem::path& path, AnimateOptions& options);
 
+// `--fast-fit`: sets each field of `options.fit` in which ErbfOptions::fast() differs from the
+// defaults, and leaves the others as they are.
+void apply_fast_fit(AnimateOptions& options);
+
 // Writes the config of `options` to `path` atomically.
 void save_config_file(const std::filesystem::path& path, const AnimateOptions& options);
 

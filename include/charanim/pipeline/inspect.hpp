@@ -1,7 +1,7 @@
 #pragma once
-// `charanim inspect`: pictures of every stage up to the anchors, because people debug the
-// correspondence stage by looking (issue: regions, contours, feature blocks with scores, matched
-// pairs between A and B side by side, anchors with their displacement arrows).
+// `charanim inspect`: pictures of every stage up to the anchors, because the correspondence stage
+// is debugged by looking: regions, contours, feature blocks with scores, matched pairs between A
+// and B side by side, anchors with their displacement arrows.
 
 #include <filesystem>
 #include <vector>
@@ -11,7 +11,7 @@
 
 namespace charanim {
 
-// Writes into `dir` (which must exist): 1-matte.png, 2-regions.png, 3-blocks.png,
+// Writes into `dir` (made when it does not exist): 1-matte.png, 2-regions.png, 3-blocks.png,
 // 4-matches.png, 5-anchors.png, 6-poses.png. Returns the paths written.
 std::vector<std::filesystem::path> inspect_file(const std::filesystem::path& input,
                                                 const std::filesystem::path& dir,

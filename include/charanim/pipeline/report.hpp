@@ -4,6 +4,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace charanim {
 
@@ -63,5 +64,16 @@ struct AnimateReport {
 
 // Pretty-printed JSON text.
 std::string to_json(const AnimateReport& report);
+
+// One input of a batch run: its report, or the one-line error and exit code it failed with.
+struct BatchEntry {
+  std::string input;
+  std::optional<AnimateReport> report;  // absent when the input failed
+  std::string error;
+  int exit_code = 0;
+};
+
+// Pretty-printed JSON array, one object per entry: the report, or {input, error, exit_code}.
+std::string to_json(const std::vector<BatchEntry>& entries);
 
 }  // namespace charanim

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "charanim/core/enum_names.hpp"
+
 namespace charanim {
 
 enum class LoopMode {
@@ -21,6 +23,10 @@ enum class Easing {
   linear,  // constant speed
   smooth,  // smoothstep 3u² − 2u³: starts and stops gently at each key pose
 };
+
+CHARANIM_ENUM_NAMES(LoopMode, {LoopMode::pingpong, "pingpong"}, {LoopMode::forward, "forward"},
+                    {LoopMode::once, "once"});
+CHARANIM_ENUM_NAMES(Easing, {Easing::linear, "linear"}, {Easing::smooth, "smooth"});
 
 std::string to_string(LoopMode mode);
 std::string to_string(Easing easing);

@@ -26,11 +26,6 @@ enum class PlateKind { inpaint, keep, transparent, colour, image };
 struct BackgroundOptions {
   std::string plate = "inpaint";  // inpaint | keep | transparent | #rrggbb | path of a picture
   std::string fill = "exemplar";  // inpaint: exemplar (xphoto shift-map) | telea (cv::inpaint)
-  int working_size = 512;         // inpaint: long side at which the diffusion fill is solved
-  int exemplar_size = 256;        // inpaint, exemplar: long side at which the patches are found (its
-                                  // cost grows fast with size: about 0.7 s at 256 px, 2.3 s at 384)
-  double hole_grow = 0.01;        // inpaint: the hole is the character grown by this × the long side
-  double inpaint_radius = 5;      // inpaint: cv::inpaint radius at working size
   std::optional<std::string> validate() const;
 };
 

@@ -30,6 +30,7 @@
 #include <opencv2/core.hpp>
 
 #include "charanim/core/anchors.hpp"
+#include "charanim/core/enum_names.hpp"
 #include "charanim/regression/erbf.hpp"
 #include "charanim/warp/mls.hpp"
 #include "charanim/warp/tps.hpp"
@@ -38,13 +39,21 @@ namespace charanim {
 
 enum class DeformerKind { erbf, rbf, mls_rigid, mls_similarity, mls_affine, tps };
 
-// Every kind, in the order of the names below.
-inline constexpr std::array<DeformerKind, 6> kDeformerKinds = {
-    DeformerKind::erbf,           DeformerKind::rbf,        DeformerKind::mls_rigid,
-    DeformerKind::mls_similarity, DeformerKind::mls_affine, DeformerKind::tps};
+CHARANIM_ENUM_NAMES(DeformerKind, {DeformerKind::erbf, "erbf"}, {DeformerKind::rbf, "rbf"},
+                    {DeformerKind::mls_rigid, "mls-rigid"},
+                    {DeformerKind::mls_similarity, "mls-similarity"},
+                    {DeformerKind::mls_affine, "mls-affine"}, {DeformerKind::tps, "tps"});
+
+// Every kind, in the order of its names.
+inline constexpr std::array<DeformerKind, std::size(EnumNames<DeformerKind>::table)> kDeformerKinds =
+    [] {
+      std::array<DeformerKind, std::size(EnumNames<DeformerKind>::table)> kinds{};
+      for (std::size_t i = 0; i < kinds.size(); ++i) kinds[i] = EnumNames<DeformerKind>::table[i].first;
+      return kinds;
+    }();
 
 // "erbf|rbf|mls-rigid|mls-similarity|mls-affine|tps" (for help texts and error messages).
-inline constexpr const char* kDeformerNames = "erbf|rbf|mls-rigid|mls-similarity|mls-affine|tps";
+inline const std::string kDeformerNames = enum_choices<DeformerKind>();
 
 const char* to_string(DeformerKind kind);  // "erbf", "rbf", "mls-rigid", …
 // The kind named `name` (exactly as to_string spells it); throws Error(usage) naming the choices.

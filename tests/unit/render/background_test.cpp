@@ -7,7 +7,7 @@ namespace charanim {
 namespace {
 
 struct Striped {
-  cv::Mat bgr, alpha, hole;  // hole: the disc grown well past hole_grow and the feathering
+  cv::Mat bgr, alpha, hole;  // hole: the disc grown well past the hole's growth and the feathering
 };
 
 // Vertical stripes (6 px dark, 6 px light) with a disc character in the middle.
