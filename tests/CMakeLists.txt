@@ -51,3 +51,18 @@ if(TARGET charanim_example)
   add_dependencies(charanim_tests charanim_example)
 endif()
 gtest_discover_tests(charanim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# Checks of the source tree: no function in src/ or apps/ over 100 lines unless allowed with a
+# reason; every options field in the config's field lists; every key --save-config writes
+# documented in docs/config.md.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME check_function_length
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_function_length.py
+                   ${PROJECT_SOURCE_DIR})
+  add_test(NAME check_config_fields
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_config_fields.py)
+  add_test(NAME check_config_docs
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_config_fields.py
+                   --docs $<TARGET_FILE:charanim_cli>)
+endif()

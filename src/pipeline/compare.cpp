@@ -101,6 +101,143 @@ std::vector<DeformerComparison> rows() {
   return r;
 }
 
+// The true flow and the pixels it counts, read first so that a bad flow file is said before the
+// work; the mask defaults to A's matte later (fill_truth_mask).
+std::optional<Truth> read_truth(const CompareOptions& options) {
+  if (options.truth.empty()) return std::nullopt;
+  if (options.animate.second_pose.empty()) {
+    throw Error(ErrorCode::usage, "--truth needs --second-pose (the flow is from INPUT to it)");
+  }
+  Truth truth;
+  truth.flow = read_kitti_flow(options.truth);
+  if (!options.truth_mask.empty()) {
+    truth.inside = grey(read_image(options.truth_mask, options.animate.read).bgr);
+  }
+  return truth;
+}
+
+void fill_truth_mask(Truth& truth, const KeyPoses& poses, const CompareOptions& options,
+                     const fs::path& input) {
+  if (truth.flow.raw.size() != poses.a.bgr.size()) {
+    throw Error(ErrorCode::input, "the flow '" + options.truth.string() + "' is not the size of '" +
+                                      input.string() + "'");
+  }
+  if (truth.inside.empty()) {
+    truth.inside = poses.a.alpha;
+  } else if (truth.inside.size() != poses.a.bgr.size()) {
+    throw Error(ErrorCode::input, "the mask '" + options.truth_mask.string() +
+                                      "' is not the size of '" + input.string() + "'");
+  }
+}
+
+// What every row shares: the poses and anchors, the plate, the rendered times, the truth.
+struct Shared {
+  const Preparation& prep;
+  const AnimateOptions& base;
+  cv::Mat plate;
+  std::vector<double> times, back_times;  // t = i/(n−1) and 1 − t
+  const std::optional<Truth>& truth;
+  cv::Mat a_layer, b_layer;  // the unwarped poses, premultiplied (for DIS's reconstruction)
+};
+
+// The temporal jump and mean render time over the sequence, then the middle frame.
+void render_sequence(const FrameRenderer& renderer, const std::vector<double>& times,
+                     Progress& progress, DeformerComparison& row) {
+  const int n = static_cast<int>(times.size());
+  {
+    ProgressStage stage(progress, "render", n);
+    std::vector<double> differences;
+    cv::Mat previous;
+    double render_ms = 0;
+    for (int i = 0; i < n; ++i) {
+      const auto frame_start = std::chrono::steady_clock::now();
+      cv::Mat frame = renderer.render(times[i], times[i]).clone();  // render() reuses its buffer
+      render_ms += elapsed_ms(frame_start);
+      if (!previous.empty()) differences.push_back(mean_abs_difference(previous, frame));
+      previous = std::move(frame);
+      stage.step(i + 1);
+    }
+    row.temporal_jump = temporal_jump(differences);
+    row.render_ms = render_ms / n;
+  }
+  row.middle = renderer.render(0.5, 0.5).clone();
+}
+
+// One row: its fields, figures and middle frame. A fit that fails is the row's error (the first
+// one kept in `first_failure`), not the comparison's.
+void compare_one(DeformerComparison& row, Shared& shared, Progress& progress,
+                 std::optional<Error>& first_failure) {
+  const KeyPoses& poses = shared.prep.poses;
+  AnimateOptions o = shared.base;
+  o.warp = row.kind;
+  o.detail = row.detail;
+  AnimateReport r;
+  DisplacementFields fields;
+  try {
+    fields = make_fields(shared.prep, o, row.kind, progress, r);
+  } catch (const Error& e) {
+    row.error = e.what();
+    if (!first_failure) first_failure = e;
+    return;
+  }
+  row.rms_forward_px = r.fit_forward.rms_px;
+  row.rms_backward_px = r.fit_backward.rms_px;
+  row.fit_ms = r.timings_ms.fit;
+  row.detail_ms = r.timings_ms.detail.value_or(0);
+
+  const FrameRenderer renderer(poses, fields.d_ab, fields.d_ba, shared.plate, o.inverse);
+  row.foldover_fraction = std::max(foldover_fraction(fields.d_ab, poses.a.alpha > 0, shared.times),
+                                   foldover_fraction(fields.d_ba, poses.b.alpha > 0, shared.back_times));
+  const WarpedLayers mid = renderer.warp(0.5);
+  const WarpedLayers start_pose = renderer.warp(0.0), end_pose = renderer.warp(1.0);
+  const double g = layer_ghosting(mid.a, mid.b);
+  const double c = layer_ghosting(start_pose.a, end_pose.b);
+  if (g >= 0) row.ghosting_mid = g;
+  if (c >= 0) row.crossdissolve_ghosting_mid = c;
+  if (g >= 0 && c > 0) row.ratio = g / c;
+  if (shared.a_layer.empty()) {
+    shared.a_layer = start_pose.a;
+    shared.b_layer = end_pose.b;
+  }
+  if (poses.kind == KeyPoseKind::second_picture) {
+    row.reconstruction_l1 = reconstruction_l1(end_pose.a, end_pose.b);
+  }
+  if (shared.truth) row.epe_px = end_point_error(fields.d_ab, *shared.truth);
+  render_sequence(renderer, shared.times, progress, row);
+}
+
+// DIS optical flow between the two pictures, the baseline beside the deformers: its time, EPE
+// and reconstruction L1.
+void compare_dis(const Shared& shared, CompareResult& result) {
+  const auto dis_start = std::chrono::steady_clock::now();
+  const Image second = read_image(shared.base.second_pose, shared.base.read);
+  const cv::Mat grey_a = grey(shared.prep.image.bgr), grey_b = grey(second.bgr);
+  cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
+  cv::Mat flow_ab, flow_ba;
+  dis->calc(grey_a, grey_b, flow_ab);
+  dis->calc(grey_b, grey_a, flow_ba);
+  result.dis_ms = elapsed_ms(dis_start);
+  if (shared.truth) result.dis_epe_px = end_point_error(flow_ab, *shared.truth);
+  // Backward warping: B's pixel x takes A's colour at x + F_BA(x).
+  cv::Mat map(flow_ba.size(), CV_32FC2);
+  for (int y = 0; y < map.rows; ++y)
+    for (int x = 0; x < map.cols; ++x) {
+      const cv::Vec2f f = flow_ba.at<cv::Vec2f>(y, x);
+      map.at<cv::Vec2f>(y, x) = cv::Vec2f(x + f[0], y + f[1]);
+    }
+  cv::Mat warped;
+  cv::remap(shared.a_layer, warped, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
+            cv::Scalar::all(0));
+  result.dis_reconstruction_l1 = reconstruction_l1(warped, shared.b_layer);
+}
+
+cv::Mat comparison_plate(const Preparation& prep, const AnimateOptions& base) {
+  cv::Mat plate_picture;
+  const PlateSpec plate_spec = parse_plate(base.background.plate);
+  if (plate_spec.kind == PlateKind::image) plate_picture = read_image(plate_spec.path, base.read).bgr;
+  return make_background_plate(prep.image.bgr, prep.matte.alpha, base.background, plate_picture);
+}
+
 }  // namespace
 
 CompareResult compare_deformers(const fs::path& input, const CompareOptions& options,
@@ -108,132 +245,27 @@ CompareResult compare_deformers(const fs::path& input, const CompareOptions& opt
   ensure_valid(options);
   const auto start = std::chrono::steady_clock::now();
   const AnimateOptions& base = options.animate;
-  if (!options.truth.empty() && base.second_pose.empty()) {
-    throw Error(ErrorCode::usage, "--truth needs --second-pose (the flow is from INPUT to it)");
-  }
-  // The truth is read first: a bad flow file is said before the work.
-  std::optional<Truth> truth;
-  if (!options.truth.empty()) {
-    truth.emplace();
-    truth->flow = read_kitti_flow(options.truth);
-    if (!options.truth_mask.empty()) truth->inside = grey(read_image(options.truth_mask, base.read).bgr);
-  }
+  std::optional<Truth> truth = read_truth(options);
   CompareResult result;
   result.shared.version = kVersion;
   result.shared.input_path = input.string();
   const Preparation prep = prepare_poses(input, fs::path(), base, progress, result.shared);
-  const KeyPoses& poses = prep.poses;
-  const bool two_pictures = poses.kind == KeyPoseKind::second_picture;
-  if (truth) {
-    if (truth->flow.raw.size() != poses.a.bgr.size()) {
-      throw Error(ErrorCode::input, "the flow '" + options.truth.string() + "' is not the size of '" +
-                                        input.string() + "'");
-    }
-    if (truth->inside.empty()) {
-      truth->inside = poses.a.alpha;
-    } else if (truth->inside.size() != poses.a.bgr.size()) {
-      throw Error(ErrorCode::input, "the mask '" + options.truth_mask.string() +
-                                        "' is not the size of '" + input.string() + "'");
-    }
-  }
+  if (truth) fill_truth_mask(*truth, prep.poses, options, input);
 
-  cv::Mat plate_picture;
-  const PlateSpec plate_spec = parse_plate(base.background.plate);
-  if (plate_spec.kind == PlateKind::image) plate_picture = read_image(plate_spec.path, base.read).bgr;
-  const cv::Mat plate =
-      make_background_plate(prep.image.bgr, prep.matte.alpha, base.background, plate_picture);
-
+  Shared shared{prep, base, comparison_plate(prep, base), {}, {}, truth, {}, {}};
   const int n = options.sequence_frames;
-  std::vector<double> times, back_times;
   for (int i = 0; i < n; ++i) {
-    times.push_back(static_cast<double>(i) / (n - 1));
-    back_times.push_back(1.0 - times.back());
+    shared.times.push_back(static_cast<double>(i) / (n - 1));
+    shared.back_times.push_back(1.0 - shared.times.back());
   }
-  const cv::Mat a_character = poses.a.alpha > 0, b_character = poses.b.alpha > 0;
-  cv::Mat a_layer, b_layer;  // the unwarped poses, premultiplied (for DIS's reconstruction)
-
   result.deformers = rows();
   std::optional<Error> first_failure;
-  for (DeformerComparison& row : result.deformers) {
-    AnimateOptions o = base;
-    o.warp = row.kind;
-    o.detail = row.detail;
-    AnimateReport r;
-    DisplacementFields fields;
-    try {
-      fields = make_fields(prep, o, row.kind, progress, r);
-    } catch (const Error& e) {
-      row.error = e.what();
-      if (!first_failure) first_failure = e;
-      continue;
-    }
-    row.rms_forward_px = r.fit_forward.rms_px;
-    row.rms_backward_px = r.fit_backward.rms_px;
-    row.fit_ms = r.timings_ms.fit;
-    row.detail_ms = r.timings_ms.detail.value_or(0);
-
-    const FrameRenderer renderer(poses, fields.d_ab, fields.d_ba, plate, o.inverse);
-    row.foldover_fraction = std::max(foldover_fraction(fields.d_ab, a_character, times),
-                                     foldover_fraction(fields.d_ba, b_character, back_times));
-    const WarpedLayers mid = renderer.warp(0.5);
-    const WarpedLayers start_pose = renderer.warp(0.0), end_pose = renderer.warp(1.0);
-    const double g = layer_ghosting(mid.a, mid.b);
-    const double c = layer_ghosting(start_pose.a, end_pose.b);
-    if (g >= 0) row.ghosting_mid = g;
-    if (c >= 0) row.crossdissolve_ghosting_mid = c;
-    if (g >= 0 && c > 0) row.ratio = g / c;
-    if (a_layer.empty()) {
-      a_layer = start_pose.a;
-      b_layer = end_pose.b;
-    }
-    if (two_pictures) row.reconstruction_l1 = reconstruction_l1(end_pose.a, end_pose.b);
-    if (truth) row.epe_px = end_point_error(fields.d_ab, *truth);
-
-    {
-      ProgressStage stage(progress, "render", n);
-      std::vector<double> differences;
-      cv::Mat previous;
-      double render_ms = 0;
-      for (int i = 0; i < n; ++i) {
-        const auto frame_start = std::chrono::steady_clock::now();
-        cv::Mat frame = renderer.render(times[i], times[i]).clone();  // render() reuses its buffer
-        render_ms += elapsed_ms(frame_start);
-        if (!previous.empty()) differences.push_back(mean_abs_difference(previous, frame));
-        previous = std::move(frame);
-        stage.step(i + 1);
-      }
-      row.temporal_jump = temporal_jump(differences);
-      row.render_ms = render_ms / n;
-    }
-    row.middle = renderer.render(0.5, 0.5).clone();
-  }
+  for (DeformerComparison& row : result.deformers) compare_one(row, shared, progress, first_failure);
   if (first_failure && std::all_of(result.deformers.begin(), result.deformers.end(),
                                    [](const DeformerComparison& d) { return !d.error.empty(); })) {
     throw *first_failure;
   }
-
-  if (two_pictures) {
-    const auto dis_start = std::chrono::steady_clock::now();
-    const Image second = read_image(base.second_pose, base.read);
-    const cv::Mat grey_a = grey(prep.image.bgr), grey_b = grey(second.bgr);
-    cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(cv::DISOpticalFlow::PRESET_MEDIUM);
-    cv::Mat flow_ab, flow_ba;
-    dis->calc(grey_a, grey_b, flow_ab);
-    dis->calc(grey_b, grey_a, flow_ba);
-    result.dis_ms = elapsed_ms(dis_start);
-    if (truth) result.dis_epe_px = end_point_error(flow_ab, *truth);
-    // Backward warping: B's pixel x takes A's colour at x + F_BA(x).
-    cv::Mat map(flow_ba.size(), CV_32FC2);
-    for (int y = 0; y < map.rows; ++y)
-      for (int x = 0; x < map.cols; ++x) {
-        const cv::Vec2f f = flow_ba.at<cv::Vec2f>(y, x);
-        map.at<cv::Vec2f>(y, x) = cv::Vec2f(x + f[0], y + f[1]);
-      }
-    cv::Mat warped;
-    cv::remap(a_layer, warped, map, cv::noArray(), cv::INTER_LINEAR, cv::BORDER_CONSTANT,
-              cv::Scalar::all(0));
-    result.dis_reconstruction_l1 = reconstruction_l1(warped, b_layer);
-  }
+  if (prep.poses.kind == KeyPoseKind::second_picture) compare_dis(shared, result);
   result.shared.timings_ms.total = elapsed_ms(start);
   return result;
 }
