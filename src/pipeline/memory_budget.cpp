@@ -17,13 +17,11 @@ namespace {
 
 constexpr std::int64_t kMiB = std::int64_t{1} << 20;
 
-// Measured (scripts/measure_rss.sh and /usr/bin/time -v on 0.3, 1.2, 2.7 and 4.7 MP pictures,
-// mirror and second-pose modes, GIF/WebP/PNG/null, 4–48 frames): peak RSS ≈ 75 MiB + 89–101 bytes
-// per pixel, independent of the frame count. The model rounds both up.
+// Peak resident size as measured by scripts/measure_rss.sh, rounded up: a base plus bytes per
+// pixel, independent of the frame count.
 constexpr std::int64_t kBaseBytes = 96 * kMiB;
 constexpr std::int64_t kBytesPerPixel = 112;
-// libx264 keeps its look-ahead and reference frames (medium preset: 40 + a few): measured
-// +166 MiB for 48 frames of 1 MP over GIF, ≈ 3.5 bytes per pixel per buffered frame.
+// libx264 keeps its look-ahead and reference frames (medium preset: 40 + a few), rounded up.
 constexpr std::int64_t kMp4BytesPerPixelPerFrame = 4;
 constexpr int kMp4BufferedFrames = 60;
 

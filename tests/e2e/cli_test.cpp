@@ -1,6 +1,7 @@
 // The command-line contract: exit codes, one-line errors, no partial output, determinism, and
 // one end-to-end run of the bundled example.
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -33,6 +34,44 @@ TEST(Cli, HelpListsEveryOptionWithItsDefault) {
   }
   EXPECT_NE(sub.out.find("=24"), std::string::npos) << "frames default shown";
   EXPECT_NE(sub.out.find("=12"), std::string::npos) << "fps default shown";
+}
+
+TEST(Cli, SharedFlagsAreCheckedAlikeInEverySubcommand) {
+  // --seed, --max-pixels and --part are declared once: inspect refuses what animate refuses.
+  for (const char* sub : {"animate", "inspect"}) {
+    SCOPED_TRACE(sub);
+    const auto seed = run_cli({sub, "in.png", "-o", "out", "--seed", "-1"});
+    EXPECT_EQ(seed.exit_code, 2);
+    EXPECT_NE(seed.err.find("--seed must be a whole number"), std::string::npos) << seed.err;
+    const auto pixels = run_cli({sub, "in.png", "-o", "out", "--max-pixels", "0"});
+    EXPECT_EQ(pixels.exit_code, 2) << pixels.err;
+    const auto help = run_cli({sub, "--help"});
+    EXPECT_NE(help.out.find("UINT64"), std::string::npos) << help.out;
+    EXPECT_NE(help.out.find("(checked before decoding)"), std::string::npos) << help.out;
+  }
+}
+
+TEST(Inspect, MakesAMissingOutputFolderAndWritesEveryPicture) {
+  test::ScratchDir dir;
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  ASSERT_TRUE(cv::imwrite((dir / "in.png").string(), c.bgr));
+  const fs::path look = dir / "look" / "deeper";
+  ASSERT_FALSE(fs::exists(look));
+  const auto r = run_cli({"inspect", (dir / "in.png").string(), "-o", look.string(), "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  ASSERT_TRUE(fs::is_directory(look));
+  for (const char* name : {"1-matte.png", "2-regions.png", "3-blocks.png", "4-matches.png",
+                           "5-anchors.png", "6-poses.png"}) {
+    const cv::Mat img = cv::imread((look / name).string());
+    EXPECT_FALSE(img.empty()) << name;
+  }
+  // A file where the folder should be: exit 3, one line naming it.
+  write_text(dir / "file", "x");
+  const auto clash = run_cli({"inspect", (dir / "in.png").string(), "-o", (dir / "file").string(), "-q"});
+  EXPECT_EQ(clash.exit_code, 3) << clash.err;
+  EXPECT_NE(clash.err.find((dir / "file").string()), std::string::npos) << clash.err;
+  EXPECT_EQ(std::count(clash.err.begin(), clash.err.end(), '\n'), 1) << clash.err;
 }
 
 TEST(Cli, UnknownOptionAndBadValueExit2WithOneLine) {
@@ -193,7 +232,7 @@ TEST(Example, AnimatesToALoopingGifTwiceByteIdentical) {
   for (const char* k : {"extract", "correspond", "fit", "detail", "render", "encode", "total"}) {
     EXPECT_TRUE(report["timings_ms"].contains(k)) << k;
   }
-  EXPECT_GE(report["timings_ms"]["detail"].get<double>(), 0.0);
+  EXPECT_GT(report["timings_ms"]["detail"].get<double>(), 0.0) << "the detail field is on by default";
   EXPECT_EQ(report["detail"]["forward"]["grid"][0], 100);
   EXPECT_EQ(report["quality"]["foldover_fraction"].get<double>(), 0.0);
   EXPECT_EQ(report["fit"]["kernels"], 18);

@@ -149,7 +149,7 @@ TEST(Compare, HandlesModeRunsEveryDeformer) {
   expect_every_deformer(read_json(dir / "r.json"), false, false);
 }
 
-// Acceptance 4 of the comparison issue: handles mode works with every deformer.
+// Handles mode works with every deformer.
 TEST(Compare, AnimateHandlesWorksWithEveryWarp) {
   test::ScratchDir dir;
   const test::SyntheticCharacter c = test::make_synthetic_character();

@@ -1,6 +1,7 @@
 #pragma once
-// Helpers shared by the tests: real data from ../shared/data (skipped with a message when
-// absent), scratch folders, generated pictures and running the built CLI.
+// Helpers shared by the tests: real pictures from the data folder CHARANIM_SHARED_DATA (tests
+// that need it are skipped with a message when it is absent), scratch folders, generated
+// pictures and running the built CLI.
 
 #include <filesystem>
 #include <optional>
@@ -12,10 +13,10 @@
 
 namespace charanim::test {
 
-// ../shared/data, or nullopt when it is not beside the project.
+// The data folder (CHARANIM_SHARED_DATA), or nullopt when it is absent.
 std::optional<std::filesystem::path> shared_data();
 
-// Skips the current test with a visible message when ../shared/data is absent.
+// Skips the current test with a visible message when the data folder is absent.
 #define CHARANIM_REQUIRE_SHARED_DATA(var)                                            \
   const auto var##_opt = ::charanim::test::shared_data();                            \
   if (!var##_opt) GTEST_SKIP() << "../shared/data not found: real-data test skipped"; \

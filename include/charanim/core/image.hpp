@@ -33,8 +33,8 @@ cv::Mat luminance(const cv::Mat& colour);
 
 // CIE L*a*b* (D65, sRGB primaries and transfer curve, as OpenCV's COLOR_BGR2Lab) of an 8-bit
 // BGR picture as CV_32FC3 in its own units: L 0–100, a and b about −128…127. Written here because
-// OpenCV's conversion fills its lookup tables on first use (≈ 0.15 s per process, measured with
-// OpenCV 4.6), which a one-picture command would pay every time.
+// OpenCV's conversion fills large lookup tables on first use, which a one-picture command would
+// pay on every run.
 cv::Mat to_lab(const cv::Mat& bgr);
 
 // A hard mask (CV_8UC1, 0 / non-zero) at another size: the mask as 0 / 1 interpolated bilinearly,

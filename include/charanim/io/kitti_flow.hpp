@@ -1,5 +1,5 @@
 #pragma once
-// True optical flows in the KITTI 16-bit PNG format (as in ../shared/data/twopose): per pixel
+// True optical flows in the KITTI 16-bit PNG format: per pixel
 // value = (raw − 32768) / 64 px, R = dx, G = dy, B = valid (OpenCV reads them as B, G, R).
 
 #include <filesystem>
