@@ -11,9 +11,9 @@
 
 #include <opencv2/imgproc.hpp>
 
-#include "charanim/io/atomic_file.hpp"
 #include "charanim/core/error.hpp"
 #include "charanim/core/options.hpp"
+#include "charanim/io/atomic_file.hpp"
 #include "charanim/pipeline/config.hpp"
 #include "progress_bar.hpp"
 #include "shared_flags.hpp"
@@ -141,9 +141,10 @@ void add_fit_flags(CLI::App* cmd, AnimateCli& cli) {
   cmd->add_flag("--no-detail", [&cli](std::int64_t) { cli.options.detail = false; },
                 "Render with the shape field alone, without the LOESS detail field (ablation)")
       ->group(kFit);
-  cmd->add_flag("--fast-fit", [&cli](std::int64_t) { apply_fast_fit(cli.options); },
-                "Fit the kernels faster: the circular start only, placement and refinement on 300 "
-                "evenly spread anchors, variable projection, at most 10 iterations per refinement")
+  cmd->add_flag(
+         "--fast-fit", [&cli](std::int64_t) { apply_fast_fit(cli.options); },
+         "Fit the kernels faster: the circular start only, placement and refinement on 300 "
+         "evenly spread anchors, variable projection, at most 10 iterations per refinement")
       ->group(kFit);
   cmd->add_option("--flow-out", cli.options.flow_out,
                   "Write the dense A → B displacement field here (Middlebury .flo)")
@@ -180,8 +181,10 @@ void add_schedule_flags(CLI::App* cmd, AnimateCli& cli) {
                   "pingpong (A→B→A, seamless), forward (A→B, looping) or once (A→B, plays once)",
                   kSchedule);
   add_enum_option(cmd, "--easing", schedule.easing,
-                  "linear (constant speed) or smooth (eases in and out at each key pose)", kSchedule);
-  cmd->add_option("--hold", schedule.hold, "Extra frames showing each key pose still (part of --frames)")
+                  "linear (constant speed) or smooth (eases in and out at each key pose)",
+                  kSchedule);
+  cmd->add_option("--hold", schedule.hold,
+                  "Extra frames showing each key pose still (part of --frames)")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000))
       ->group(kSchedule);
@@ -295,7 +298,9 @@ std::vector<Job> batch_jobs(const AnimateCli& cli) {
       throw Error(ErrorCode::usage, "several inputs need -o to be a folder (end it with '/')");
     }
     fs::create_directories(folder, ec);
-    if (ec) throw Error(ErrorCode::input, "cannot create folder '" + folder.string() + "': " + ec.message());
+    if (ec)
+      throw Error(ErrorCode::input,
+                  "cannot create folder '" + folder.string() + "': " + ec.message());
   }
   const std::string ext = extension_of(cli.options.format.value_or(OutputFormat::gif));
   std::map<fs::path, fs::path> seen;

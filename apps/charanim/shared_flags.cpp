@@ -62,7 +62,8 @@ CLI::Option* add_seed_flag(CLI::App* cmd, std::uint64_t& seed, const std::string
 
 void add_extraction_hint_flags(CLI::App* cmd, std::string& rect, std::string& mask,
                                const std::string& group) {
-  cmd->add_option("--rect", rect, "Rectangle x,y,w,h around the character (replaces the automatic box)")
+  cmd->add_option("--rect", rect,
+                  "Rectangle x,y,w,h around the character (replaces the automatic box)")
       ->group(group);
   cmd->add_option("--mask", mask,
                   "Rough mask of the character (white = character), same size as INPUT")

@@ -194,8 +194,7 @@ MovingPart choose_moving_part(const Image& image, const Matte& matte, const Part
         cv::Mat head_mask = cv::Mat::zeros(image.size(), CV_8UC1);
         const cv::Point2d c(face.x + face.width / 2.0,
                             face.y + face.height / 2.0 - kHeadRaise * face.height);
-        const cv::Size2d axes(kHeadWidth * face.width / 2.0,
-                              kHeadHeight * face.height / 2.0);
+        const cv::Size2d axes(kHeadWidth * face.width / 2.0, kHeadHeight * face.height / 2.0);
         cv::ellipse(head_mask, cv::RotatedRect(c, cv::Size2f(2 * axes.width, 2 * axes.height), 0),
                     255, cv::FILLED);
         head_mask &= matte.alpha > 0;

@@ -8,21 +8,22 @@
 
 #include "charanim/core/error.hpp"
 #include "charanim/core/options.hpp"
+#include "charanim/io/atomic_file.hpp"
 #include "charanim/pipeline/fields.hpp"
 #include "charanim/pipeline/prepare.hpp"
-#include "charanim/io/atomic_file.hpp"
 #include "charanim/render/frame_renderer.hpp"
 #include "charanim/render/quality.hpp"
-#include "charanim/warp/fold_guard.hpp"
 #include "charanim/version.hpp"
+#include "charanim/warp/fold_guard.hpp"
 #include "stopwatch.hpp"
 
 namespace charanim {
 namespace fs = std::filesystem;
 
 std::optional<std::string> AnimateOptions::validate() const {
-  return first_problem({read.validate(), memory.validate(), extract.validate(), part.validate(), correspond.validate(),
-                        fit.validate(), mls.validate(), tps.validate(), loess.validate(), schedule.validate(), writer.validate(),
+  return first_problem({read.validate(), memory.validate(), extract.validate(), part.validate(),
+                        correspond.validate(), fit.validate(), mls.validate(), tps.validate(),
+                        loess.validate(), schedule.validate(), writer.validate(),
                         background.validate(),
                         check_range("fold min_jacobian", folds.min_jacobian, 0.0, 0.9),
                         check_range("fold passes", folds.passes, 0, 50),
@@ -179,9 +180,9 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
   const std::vector<double> times = schedule_times(options.schedule);
   measure_quality(prep.poses, fields, renderer, times, report);
 
-  const std::unique_ptr<AnimationWriter> writer =
-      open_writer(output, format, options, prep.image.size(),
-                  plate_spec.kind == PlateKind::transparent, static_cast<int>(times.size()), renderer);
+  const std::unique_ptr<AnimationWriter> writer = open_writer(
+      output, format, options, prep.image.size(), plate_spec.kind == PlateKind::transparent,
+      static_cast<int>(times.size()), renderer);
   render_frames(renderer, times, *writer, progress, report);
   if (!options.flow_out.empty()) write_flow_atomically(options.flow_out, fields.d_ab);
   report.frames = static_cast<int>(times.size());

@@ -186,8 +186,9 @@ void compare_one(DeformerComparison& row, Shared& shared, Progress& progress,
   row.detail_ms = r.timings_ms.detail.value_or(0);
 
   const FrameRenderer renderer(poses, fields.d_ab, fields.d_ba, shared.plate, o.inverse);
-  row.foldover_fraction = std::max(foldover_fraction(fields.d_ab, poses.a.alpha > 0, shared.times),
-                                   foldover_fraction(fields.d_ba, poses.b.alpha > 0, shared.back_times));
+  row.foldover_fraction =
+      std::max(foldover_fraction(fields.d_ab, poses.a.alpha > 0, shared.times),
+               foldover_fraction(fields.d_ba, poses.b.alpha > 0, shared.back_times));
   const WarpedLayers mid = renderer.warp(0.5);
   const WarpedLayers start_pose = renderer.warp(0.0), end_pose = renderer.warp(1.0);
   const double g = layer_ghosting(mid.a, mid.b);
@@ -234,7 +235,8 @@ void compare_dis(const Shared& shared, CompareResult& result) {
 cv::Mat comparison_plate(const Preparation& prep, const AnimateOptions& base) {
   cv::Mat plate_picture;
   const PlateSpec plate_spec = parse_plate(base.background.plate);
-  if (plate_spec.kind == PlateKind::image) plate_picture = read_image(plate_spec.path, base.read).bgr;
+  if (plate_spec.kind == PlateKind::image)
+    plate_picture = read_image(plate_spec.path, base.read).bgr;
   return make_background_plate(prep.image.bgr, prep.matte.alpha, base.background, plate_picture);
 }
 
@@ -260,7 +262,8 @@ CompareResult compare_deformers(const fs::path& input, const CompareOptions& opt
   }
   result.deformers = rows();
   std::optional<Error> first_failure;
-  for (DeformerComparison& row : result.deformers) compare_one(row, shared, progress, first_failure);
+  for (DeformerComparison& row : result.deformers)
+    compare_one(row, shared, progress, first_failure);
   if (first_failure && std::all_of(result.deformers.begin(), result.deformers.end(),
                                    [](const DeformerComparison& d) { return !d.error.empty(); })) {
     throw *first_failure;

@@ -83,8 +83,8 @@ void make_folder(const fs::path& dir) {
   if (fs::is_directory(dir, ec)) return;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir, ec)) {
-    throw Error(ErrorCode::input, "cannot write into '" + dir.string() + "': " +
-                                      (ec ? ec.message() : std::string("not a folder")));
+    throw Error(ErrorCode::input, "cannot write into '" + dir.string() +
+                                      "': " + (ec ? ec.message() : std::string("not a folder")));
   }
 }
 
@@ -103,7 +103,9 @@ cv::Mat matte_picture(const Preparation& prep, const Style& st) {
   cv::drawContours(img, outline, -1, cv::Scalar(0, 255, 0), st.thin, cv::LINE_AA);
   cv::rectangle(img, prep.matte.box, cv::Scalar(255, 0, 0), st.thin);
   cv::rectangle(img, prep.poses.part.box, cv::Scalar(0, 200, 255), st.thin);
-  label(img, "matte: " + prep.matte.source + "; part: " + prep.poses.part.kind + " (" + prep.poses.part.reason + ")",
+  label(img,
+        "matte: " + prep.matte.source + "; part: " + prep.poses.part.kind + " (" +
+            prep.poses.part.reason + ")",
         title_at(st), st, cv::Scalar(255, 255, 255));
   return img;
 }
@@ -123,7 +125,8 @@ cv::Mat regions_picture(const Preparation& prep, const Correspondence* corr, con
   }
   if (corr) {
     for (std::size_t i = 0; i < corr->contours_a.size(); ++i) {
-      draw_contour(img, corr->contours_a[i], i == 0 ? cv::Scalar(255, 255, 255) : cv::Scalar(0, 255, 255), st.thin);
+      draw_contour(img, corr->contours_a[i],
+                   i == 0 ? cv::Scalar(255, 255, 255) : cv::Scalar(0, 255, 255), st.thin);
     }
   }
   label(img, prep.matte.regions.empty() ? "no region map; silhouette only" : "regions and contours",
@@ -176,7 +179,8 @@ cv::Mat anchors_picture(const Preparation& prep, const Correspondence* corr, con
   }
   int y = static_cast<int>(24 * st.font);
   for (int s = 0; s < 6; ++s) {
-    label(img, to_string(static_cast<AnchorSource>(s)), cv::Point(st.thick, y), st, kSourceColour[s]);
+    label(img, to_string(static_cast<AnchorSource>(s)), cv::Point(st.thick, y), st,
+          kSourceColour[s]);
     y += static_cast<int>(28 * st.font);
   }
   return img;

@@ -67,7 +67,8 @@ void corresponding_poses(Preparation& prep, const fs::path& output, const Animat
 }  // namespace
 
 Preparation prepare_poses(const fs::path& input, const fs::path& output,
-                          const AnimateOptions& options, Progress& progress, AnimateReport& report) {
+                          const AnimateOptions& options, Progress& progress,
+                          AnimateReport& report) {
   Preparation prep;
   Stopwatch lap;
   prep.image = read_image(input, options.read);

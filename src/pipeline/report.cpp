@@ -24,7 +24,6 @@ nlohmann::json folds_json(const FoldReport& f) {
           {"worst_jacobian_after", f.worst_jacobian_after}};
 }
 
-
 nlohmann::json report_json(const AnimateReport& r) {
   nlohmann::json j;
   j["version"] = r.version;

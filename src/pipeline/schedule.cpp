@@ -11,7 +11,9 @@ std::string to_string(LoopMode mode) { return enum_name(mode); }
 
 std::string to_string(Easing easing) { return enum_name(easing); }
 
-std::optional<LoopMode> parse_loop_mode(const std::string& name) { return enum_from_name<LoopMode>(name); }
+std::optional<LoopMode> parse_loop_mode(const std::string& name) {
+  return enum_from_name<LoopMode>(name);
+}
 
 std::optional<Easing> parse_easing(const std::string& name) { return enum_from_name<Easing>(name); }
 

@@ -68,7 +68,8 @@ TEST(Inspect, MakesAMissingOutputFolderAndWritesEveryPicture) {
   }
   // A file where the folder should be: exit 3, one line naming it.
   write_text(dir / "file", "x");
-  const auto clash = run_cli({"inspect", (dir / "in.png").string(), "-o", (dir / "file").string(), "-q"});
+  const auto clash =
+      run_cli({"inspect", (dir / "in.png").string(), "-o", (dir / "file").string(), "-q"});
   EXPECT_EQ(clash.exit_code, 3) << clash.err;
   EXPECT_NE(clash.err.find((dir / "file").string()), std::string::npos) << clash.err;
   EXPECT_EQ(std::count(clash.err.begin(), clash.err.end(), '\n'), 1) << clash.err;
@@ -232,7 +233,8 @@ TEST(Example, AnimatesToALoopingGifTwiceByteIdentical) {
   for (const char* k : {"extract", "correspond", "fit", "detail", "render", "encode", "total"}) {
     EXPECT_TRUE(report["timings_ms"].contains(k)) << k;
   }
-  EXPECT_GT(report["timings_ms"]["detail"].get<double>(), 0.0) << "the detail field is on by default";
+  EXPECT_GT(report["timings_ms"]["detail"].get<double>(), 0.0)
+      << "the detail field is on by default";
   EXPECT_EQ(report["detail"]["forward"]["grid"][0], 100);
   EXPECT_EQ(report["quality"]["foldover_fraction"].get<double>(), 0.0);
   EXPECT_EQ(report["fit"]["kernels"], 18);

@@ -49,14 +49,14 @@ void expect_every_deformer(const json& report, bool two_pictures, bool truth) {
     EXPECT_TRUE(finite_number(d["rms_px"]["forward"]));
     EXPECT_TRUE(finite_number(d["rms_px"]["backward"]));
     EXPECT_GT(d["timings_ms"]["fit"].get<double>(), 0);
-    EXPECT_GE(d["foldover_fraction"].get<double>(), 0);
-    EXPECT_LE(d["foldover_fraction"].get<double>(), 1);
+    // Fold prevention runs after every deformer: few of the character's pixels fold over.
+    EXPECT_LT(d["foldover_fraction"].get<double>(), 0.01) << d.dump();
     EXPECT_GE(d["temporal_jump"].get<double>(), 1) << "largest over median";
     EXPECT_EQ(d["detail"].get<bool>(), i + 1 < names.size());
     if (two_pictures) {
       ASSERT_TRUE(finite_number(d["reconstruction_l1"])) << d.dump();
-      EXPECT_GE(d["reconstruction_l1"].get<double>(), 0);
-      EXPECT_LE(d["reconstruction_l1"].get<double>(), 1);
+      // B is A shifted by a few pixels: A warped by any deformer is close to it.
+      EXPECT_LT(d["reconstruction_l1"].get<double>(), 0.1) << d.dump();
     } else {
       EXPECT_TRUE(d["reconstruction_l1"].is_null());
     }

@@ -27,7 +27,9 @@ struct EnumNames;
   }
 
 template <class E>
-concept NamedEnum = requires { EnumNames<E>::table; };
+concept NamedEnum = requires {
+  EnumNames<E>::table;
+};
 
 template <NamedEnum E>
 constexpr const char* enum_name(E value) {

@@ -49,7 +49,8 @@ enum class GifPalette {
   global,     // one palette for the whole file, from the palette samples (or the first frame)
   per_frame,  // a palette for each frame's changed area
 };
-CHARANIM_ENUM_NAMES(GifPalette, {GifPalette::global, "global"}, {GifPalette::per_frame, "per-frame"});
+CHARANIM_ENUM_NAMES(GifPalette, {GifPalette::global, "global"},
+                    {GifPalette::per_frame, "per-frame"});
 std::string to_string(GifPalette palette);
 std::optional<GifPalette> parse_gif_palette(const std::string& name);
 

@@ -45,10 +45,11 @@ CHARANIM_ENUM_NAMES(DeformerKind, {DeformerKind::erbf, "erbf"}, {DeformerKind::r
                     {DeformerKind::mls_affine, "mls-affine"}, {DeformerKind::tps, "tps"});
 
 // Every kind, in the order of its names.
-inline constexpr std::array<DeformerKind, std::size(EnumNames<DeformerKind>::table)> kDeformerKinds =
-    [] {
+inline constexpr std::array<DeformerKind, std::size(EnumNames<DeformerKind>::table)>
+    kDeformerKinds = [] {
       std::array<DeformerKind, std::size(EnumNames<DeformerKind>::table)> kinds{};
-      for (std::size_t i = 0; i < kinds.size(); ++i) kinds[i] = EnumNames<DeformerKind>::table[i].first;
+      for (std::size_t i = 0; i < kinds.size(); ++i)
+        kinds[i] = EnumNames<DeformerKind>::table[i].first;
       return kinds;
     }();
 
