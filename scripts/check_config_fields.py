@@ -27,6 +27,10 @@ listed = {}
 for m in re.finditer(r"template <class V> void fields\(V& v, (\w+)& o\) \{(.*?)\}\n", src, re.S):
     listed[m.group(1)] = set(re.findall(r"o\.(\w+)\)", m.group(2)))
 headers = "".join(open(f).read() for f in glob.glob(os.path.join(root, "include/charanim/**/*.hpp"), recursive=True))
+# Fields that are set from another key rather than saved, each with the reason.
+derived = {
+    "MlsOptions.transform": "set from `warp` (mls-rigid, mls-similarity, mls-affine)",
+}
 problems = 0
 for name, fields in sorted(listed.items()):
     m = re.search(r"struct %s \{(.*?)\n\};" % name, headers, re.S)
@@ -43,6 +47,8 @@ for name, fields in sorted(listed.items()):
         if d:
             declared.add(d.group(1))
     for f in sorted(declared - fields):
+        if "%s.%s" % (name, f) in derived:
+            continue
         print("%s.%s is not in config.cpp" % (name, f))
         problems += 1
     for f in sorted(fields - declared):

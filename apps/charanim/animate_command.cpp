@@ -360,7 +360,11 @@ class BatchRun {
     for (std::size_t i = next_++; i < jobs_.size(); i = next_++) {
       BatchEntry entry = animate_one(jobs_[i]);
       std::lock_guard<std::mutex> lock(mutex_);
-      if (!entry.report) bar_.message("charanim: " + entry.input + ": " + entry.error);
+      // Most messages name their file already; the input is named once either way.
+      if (!entry.report) {
+        const bool named = entry.error.find(entry.input) != std::string::npos;
+        bar_.message("charanim: " + (named ? entry.error : entry.input + ": " + entry.error));
+      }
       entries_[i] = std::move(entry);
       bar_.step(++done_);
     }

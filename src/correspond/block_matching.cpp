@@ -92,7 +92,7 @@ class Search {
   }
 
   // Fraction of the matched blocks' triangles whose orientation flips from A to B (a
-  // reflection, which no fold-free motion reaches: DESIGN "Orientation must be kept"). Nearly
+  // reflection, which no fold-free motion reaches: orientation must be kept). Nearly
   // collinear triangles (|sin| of the angle at the first corner < 0.1 in A or B) are skipped.
   double flips() const {
     auto orientation = [](const Eigen::Vector2d& p, const Eigen::Vector2d& q, const Eigen::Vector2d& r) {

@@ -320,7 +320,7 @@ int remove_crossings(AnchorList& list) {
 
 // Mirror poses, coarse level of the registration (a pre-alignment A → B that DIS then refines).
 // A map x ↦ x + d(x) with its inverse z ↦ z + e(z); both are built fold-free (below), so the
-// pre-alignment itself never reverses or folds the part (DESIGN "Orientation must be kept").
+// pre-alignment itself never reverses or folds the part: orientation must be kept.
 struct CoarseField {
   cv::Mat forward;  // d: A → B is x ↦ x + d(x), CV_32FC2, A's size
   cv::Mat inverse;  // e: B → A is z ↦ z + e(z)

@@ -199,22 +199,6 @@ template <class V> void fields(V& v, AnimateOptions& o) {
   v("seed", o.seed);
 }
 
-}  // namespace
-
-// ---- Enum names ---------------------------------------------------------------------------------
-// DeformerKind, LoopMode, Easing, GifPalette and OutputFormat are named beside their enums; these
-// are named only by the config file.
-
-CHARANIM_ENUM_NAMES(PartMode, {PartMode::automatic, "auto"}, {PartMode::whole, "whole"},
-                    {PartMode::rect, "rect"}, {PartMode::mask, "mask"});
-CHARANIM_ENUM_NAMES(MlsTransform, {MlsTransform::affine, "affine"}, {MlsTransform::similarity, "similarity"},
-                    {MlsTransform::rigid, "rigid"});
-CHARANIM_ENUM_NAMES(KernelShape, {KernelShape::elliptic, "elliptic"}, {KernelShape::circular, "circular"});
-CHARANIM_ENUM_NAMES(RobustLoss, {RobustLoss::none, "none"}, {RobustLoss::huber, "huber"},
-                    {RobustLoss::cauchy, "cauchy"});
-
-namespace {
-
 // ---- Pictures as base64 PNG ---------------------------------------------------------------------
 
 constexpr char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";

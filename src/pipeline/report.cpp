@@ -39,7 +39,7 @@ nlohmann::json report_json(const AnimateReport& r) {
                      {"fit", r.timings_ms.fit},           {"detail", optional_number(r.timings_ms.detail)},
                      {"render", r.timings_ms.render},     {"encode", r.timings_ms.encode},
                      {"total", r.timings_ms.total}};
-  // `fit` is the forward field A → B (DESIGN); the backward field is reported beside it.
+  // `fit` is the forward field A → B; the backward field is reported beside it.
   j["fit"] = fit_json(r.fit_forward);
   j["fit_backward"] = fit_json(r.fit_backward);
   j["detail"] = {{"forward", detail_json(r.detail_ab)}, {"backward", detail_json(r.detail_ba)}};

@@ -17,14 +17,7 @@ const char* to_string(KernelShape shape) {
   return shape == KernelShape::elliptic ? "erbf" : "rbf";
 }
 
-const char* to_string(RobustLoss loss) {
-  switch (loss) {
-    case RobustLoss::none: return "none";
-    case RobustLoss::huber: return "huber";
-    case RobustLoss::cauchy: return "cauchy";
-  }
-  return "none";
-}
+const char* to_string(RobustLoss loss) { return enum_name(loss); }
 
 ErbfOptions ErbfOptions::fast() {
   ErbfOptions o;

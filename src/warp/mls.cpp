@@ -11,17 +11,7 @@
 
 namespace charanim {
 
-const char* to_string(MlsTransform transform) {
-  switch (transform) {
-    case MlsTransform::affine:
-      return "affine";
-    case MlsTransform::similarity:
-      return "similarity";
-    case MlsTransform::rigid:
-      return "rigid";
-  }
-  return "rigid";
-}
+const char* to_string(MlsTransform transform) { return enum_name(transform); }
 
 std::optional<std::string> MlsOptions::validate() const {
   if (transform != MlsTransform::affine && transform != MlsTransform::similarity &&

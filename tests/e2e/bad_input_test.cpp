@@ -2,7 +2,7 @@
 // documented exit code, one line on stderr naming the file (or the option) and the problem, no
 // output file left behind, and an answer within seconds. A table of the runs is printed.
 //
-// Exit codes (DESIGN.md): 0 ok, 1 internal, 2 usage (options, --config), 3 unreadable or invalid
+// Exit codes (README): 0 ok, 1 internal, 2 usage (options, --config), 3 unreadable or invalid
 // input (pictures, --second-pose, --handles, output folder), 4 nothing to animate.
 
 #include <sys/stat.h>

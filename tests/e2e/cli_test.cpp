@@ -242,8 +242,7 @@ TEST(Example, AnimatesToALoopingGifTwiceByteIdentical) {
   EXPECT_TRUE(report["quality"]["ghosting_mid"].is_number());
   EXPECT_GT(report["output"]["bytes"].get<long long>(), 1000);
   // The drawn boy's head is found above his neck (no face cascade fires on a drawing) and turns:
-  // the middle frame ghosts clearly less than a cross-dissolve of the two key poses would
-  // (0.53; 0.86 when its features are not carried across the face as one layout).
+  // the middle frame ghosts clearly less than a cross-dissolve of the two key poses would.
   EXPECT_EQ(report["part"]["kind"], "head");
   const double ratio = report["quality"]["ghosting_mid"].get<double>() /
                        report["quality"]["crossdissolve_ghosting_mid"].get<double>();

@@ -1,4 +1,4 @@
-// Determinism (DESIGN "Conventions"): the same input and options give the same bytes, run after
+// Determinism: the same input and options give the same bytes, run after
 // run and whatever the number of threads. OpenCV's parallel loops are the only threads of a run;
 // OpenCV reads its thread count from OPENCV_FOR_THREADS_NUM (1 = every loop serial). The name
 // OPENCV_NUM_THREADS, which OpenCV does not read, is set alike so that a reader of either finds it.

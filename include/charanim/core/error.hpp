@@ -7,7 +7,7 @@
 
 namespace charanim {
 
-// Exit codes of the command-line contract (DESIGN.md, "Command line").
+// Exit codes of the command-line contract (README, "Exit codes").
 enum class ErrorCode : int {
   internal = 1,            // a bug or an unexpected library failure
   usage = 2,               // bad option, bad value, output equal to input

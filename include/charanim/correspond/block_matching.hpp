@@ -1,6 +1,6 @@
 #pragma once
 // Matching key pose A's feature blocks to key pose B's under their spatial structure (paper §5.2,
-// Fig. 6, and DESIGN "Orientation must be kept").
+// Fig. 6; orientation must be kept).
 //
 // Every assignment of A's blocks to distinct B candidates (or to "unmatched") is scored by
 //   appearance: descriptor distance (in mirror mode the smaller of the direct distance and the
@@ -13,7 +13,7 @@
 //   orientation: the fraction of triangles of matched blocks whose orientation flips from A to
 //               B (nearly collinear ones skipped). Pairwise offsets alone cannot tell a layout
 //               from its mirror image, and in mirror mode the mirrored layout is always on offer
-//               with perfect (mirrored) appearance: the reflection DESIGN forbids,
+//               with perfect (mirrored) appearance: a reflection, never reachable,
 // and the cheapest assignment is found by exhaustive search (five blocks make that cheap): each
 // A block is tried with each of its four best B candidates (by appearance + path) and with
 // "unmatched", pruned by a lower bound (the appearance, path, unmatched and crossing terms only

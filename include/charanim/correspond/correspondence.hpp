@@ -1,5 +1,5 @@
 #pragma once
-// The correspondence stage (paper §5.2; DESIGN step 3): weighted anchor pairs (a_i in A, b_i in B)
+// The correspondence stage (paper §5.2): weighted anchor pairs (a_i in A, b_i in B)
 // from
 //   * the silhouettes, resampled at even arc length and aligned in the same direction of travel
 //     (mirror poses: order-preserving nearest alignment by dynamic time warping; two pictures:
@@ -15,7 +15,7 @@
 //   * identity anchors outside the moving part (a ring around the character, and the
 //     character's own pixels outside the part), so that the rest stays still.
 // Finally anchors whose straight paths cross others are removed, most-crossing first: two
-// anchors that swap sides fold the field (DESIGN "Orientation must be kept").
+// anchors that swap sides fold the field: orientation must be kept.
 
 #include <optional>
 #include <string>

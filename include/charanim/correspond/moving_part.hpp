@@ -1,5 +1,5 @@
 #pragma once
-// The moving part (DESIGN step 2): the region of the character that key pose B mirrors. The
+// The moving part: the region of the character that key pose B mirrors. The
 // paper mirrors the head of a comic character and keeps the body; `auto` looks for a face with
 // OpenCV's cascade classifiers (frontal and profile faces, from Debian's opencv-data) inside the
 // character and grows it to a head region; failing that (a drawn face is no photographed one)
@@ -10,12 +10,15 @@
 
 #include <opencv2/core.hpp>
 
+#include "charanim/core/enum_names.hpp"
 #include "charanim/core/image.hpp"
 #include "charanim/extract/extract.hpp"
 
 namespace charanim {
 
 enum class PartMode { automatic, whole, rect, mask };
+CHARANIM_ENUM_NAMES(PartMode, {PartMode::automatic, "auto"}, {PartMode::whole, "whole"},
+                    {PartMode::rect, "rect"}, {PartMode::mask, "mask"});
 
 struct PartOptions {
   PartMode mode = PartMode::automatic;  // auto | whole | x,y,w,h | MASK.png

@@ -1,5 +1,5 @@
 #pragma once
-// Character extraction (paper §4, DESIGN.md step 1): level-set-based GrabCut.
+// Character extraction (paper §4): level-set-based GrabCut.
 //
 //  1. Chan–Vese regions (chan_vese.hpp) on a small copy of the picture (`region_size`).
 //  2. The character regions (character_regions.hpp): background = the phase that dominates the

@@ -1,6 +1,6 @@
 #pragma once
 // User handles for handle-driven posing: a JSON list [{"from": [x, y], "to": [x, y]}, …] in the
-// picture's pixels (DESIGN "Command line": --handles FILE.json).
+// picture's pixels (--handles FILE.json).
 
 #include <filesystem>
 #include <string>

@@ -1,7 +1,7 @@
 #pragma once
-// The fit and detail stages every job shares (DESIGN steps 4–5 and the fold prevention of
-// step 6): the displacement fields D_AB and D_BA of a Preparation, by the chosen deformer, with
-// the LOESS detail field on top and no fold inside the character. `animate` renders them;
+// The fit and detail stages every job shares (paper §5.1–5.5, with fold prevention): the
+// displacement fields D_AB and D_BA of a Preparation, by the chosen deformer, with the LOESS
+// detail field on top and no fold inside the character. `animate` renders them;
 // `compare` runs them once per deformer on the same anchors.
 
 #include <opencv2/core.hpp>

@@ -1,5 +1,5 @@
 #pragma once
-// The `--report` JSON (DESIGN.md, "Command line"). A figure the pipeline cannot compute yet is
+// The `--report` JSON (README, "The report"). A figure the pipeline cannot compute yet is
 // absent from the struct's optional and written as null, never invented.
 
 #include <optional>

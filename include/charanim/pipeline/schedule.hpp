@@ -1,6 +1,6 @@
 #pragma once
 // The animation schedule: how many frames, at what rate, and which pose time t each frame shows
-// (DESIGN.md, "encode": the schedule belongs to the animation options, not to the writers).
+// (the schedule belongs to the animation options, not to the writers).
 //
 // Pose time t runs from 0 (key pose A) to 1 (key pose B). The loop mode says how the frames walk
 // through t, the easing reshapes t inside each move, and the hold repeats each key pose.

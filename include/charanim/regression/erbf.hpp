@@ -35,6 +35,7 @@
 #include <opencv2/core.hpp>
 
 #include "charanim/core/anchors.hpp"
+#include "charanim/core/enum_names.hpp"
 #include "charanim/regression/elliptic_kernel.hpp"
 
 namespace charanim {
@@ -49,6 +50,12 @@ enum class RobustLoss {
   huber,   // quadratic below loss_scale px, linear above
   cauchy,  // log(1 + (r/loss_scale)²): strongly down-weights gross outliers
 };
+
+// The config's names; the report names a fit by its method instead (to_string: "erbf" | "rbf").
+CHARANIM_ENUM_NAMES(KernelShape, {KernelShape::elliptic, "elliptic"},
+                    {KernelShape::circular, "circular"});
+CHARANIM_ENUM_NAMES(RobustLoss, {RobustLoss::none, "none"}, {RobustLoss::huber, "huber"},
+                    {RobustLoss::cauchy, "cauchy"});
 
 struct ErbfOptions {
   KernelShape shape = KernelShape::elliptic;  // elliptic = ERBF (the paper's), circular = RBF baseline

@@ -1,5 +1,5 @@
 #pragma once
-// The background plate the character is composited over (DESIGN.md, "render").
+// The background plate the character is composited over.
 //
 //   inpaint      the original picture with the character's area filled, solved at a reduced size
 //                for speed and pasted into the hole at full size. Along the character's edge

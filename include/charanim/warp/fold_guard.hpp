@@ -1,5 +1,5 @@
 #pragma once
-// Fold prevention at the source (DESIGN step 6: a fold is a defect to prevent, not to hide).
+// Fold prevention at the source (a fold is a defect to prevent, not to hide).
 //
 // The forward warp x ↦ x + t·s·D(x) folds where det(I + u ∇D) ≤ 0 for some u = t·s ∈ (0, s].
 // det(I + u J) = 1 + u tr J + u² det J, a quadratic in u; its smallest positive root u*(x) is the

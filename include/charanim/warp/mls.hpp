@@ -36,6 +36,7 @@
 #include <opencv2/core.hpp>
 
 #include "charanim/core/anchors.hpp"
+#include "charanim/core/enum_names.hpp"
 
 namespace charanim {
 
@@ -44,6 +45,8 @@ enum class MlsTransform {
   similarity,  // l_v rotation + uniform scale + translation
   rigid,       // l_v rotation + translation (the "as rigid as possible" variant)
 };
+CHARANIM_ENUM_NAMES(MlsTransform, {MlsTransform::affine, "affine"},
+                    {MlsTransform::similarity, "similarity"}, {MlsTransform::rigid, "rigid"});
 
 const char* to_string(MlsTransform transform);  // "affine" | "similarity" | "rigid"
 
