@@ -769,7 +769,8 @@ Registration register_poses(const KeyPoses& poses, const cv::Mat& grey_a, const 
   if (!options.use_flow) return reg;
   cv::Mat* backward = reg.check ? &reg.ba : nullptr;
   dense_registration(grey_a, grey_b, CoarseField{}, &reg.ab, backward);
-  if (!mirror || !options.mirror_interior_shift || poses.part.kind == "whole" || poses.part.face)
+  if (!mirror || !options.mirror_interior_shift || poses.part.kind == "whole" ||
+      poses.part.detector == PartDetector::cascade || poses.part.detector == PartDetector::dlib)
     return reg;
   const int side = std::max(poses.part.box.width, poses.part.box.height);
   const cv::Mat shift = interior_shift(poses, grey_a, grey_b, sil.a, sil.b, sil.partner,

@@ -103,9 +103,11 @@ cv::Rect symmetric_mirror_box(const cv::Mat& bgr, const cv::Mat& coverage, const
       best_axis = c;
     }
   }
-  // A box centred on the axis (in full pixels) that covers the original box where the picture
-  // allows it.
-  const double axis = (best_axis + 0.5) / scale - 0.5;
+  return mirror_box_about((best_axis + 0.5) / scale - 0.5, box, width);
+}
+
+cv::Rect mirror_box_about(double axis, const cv::Rect& box, int width) {
+  // A box centred on the axis (in full pixels) that covers `box` where the picture allows it.
   const double half = std::max(axis - box.x, box.br().x - 1 - axis);
   const double fit = std::min({half, axis, width - 1 - axis});
   const int left = static_cast<int>(std::ceil(axis - fit - 1e-9));
@@ -121,13 +123,18 @@ KeyPoses make_mirror_poses(const Image& image, const Matte& matte, const MovingP
   // Mirror about the part's own axis of symmetry, not its box's centre line: a face turned a
   // little is not centred in its box, and mirroring about the box would also move it sideways.
   const cv::Mat part_coverage = part.kind == "whole" ? matte.alpha : matte.alpha.mul(part.mask, 1.0 / 255);
-  const cv::Rect box = symmetric_mirror_box(image.bgr, part_coverage, inside);
+  const cv::Rect box = part.axis ? mirror_box_about(*part.axis, inside, image.width())
+                                 : symmetric_mirror_box(image.bgr, part_coverage, inside);
   KeyPoses poses;
   poses.kind = KeyPoseKind::mirror;
   poses.part = part;
   poses.part.box = box;
   poses.a.bgr = image.bgr.clone();
   poses.a.alpha = matte.alpha.clone();
+  if (part.face) {
+    poses.face_a = part.face;
+    poses.face_b = mirrored_landmarks(*part.face, box.x + (box.width - 1) / 2.0);
+  }
   const cv::Mat flipped_bgr = mirrored_in_box(image.bgr, box);
   const cv::Mat flipped_alpha = mirrored_in_box(matte.alpha, box);
   if (part.kind == "whole") {

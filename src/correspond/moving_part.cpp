@@ -78,7 +78,7 @@ cv::Mat feathered(const cv::Mat& hard, double feather_px) {
 
 // Faces found by the frontal and profile cascades (profile both ways) inside `roi`, largest
 // first.
-std::vector<cv::Rect> detect_faces(const cv::Mat& grey, const cv::Rect& roi, int min_side,
+std::vector<cv::Rect> cascade_faces(const cv::Mat& grey, const cv::Rect& roi, int min_side,
                                     const std::string& dir) {
   std::vector<cv::Rect> faces;
   for (const char* name : {"haarcascade_frontalface_alt2.xml", "haarcascade_profileface.xml"}) {
@@ -150,7 +150,7 @@ void automatic_part(const Image& image, const Matte& matte, const PartOptions& o
   cv::equalizeHist(grey, grey);
   const int min_side = std::max(
       16, static_cast<int>(kMinFaceFraction * std::min(matte.box.width, matte.box.height)));
-  const std::vector<cv::Rect> faces = detect_faces(grey, matte.box & frame, min_side, options.cascade_dir);
+  const std::vector<cv::Rect> faces = cascade_faces(grey, matte.box & frame, min_side, options.cascade_dir);
   const int character = cv::countNonZero(matte.alpha >= 128);
   part.kind = "whole";
   part.reason = "no face detected inside the character";
@@ -179,7 +179,7 @@ void automatic_part(const Image& image, const Matte& matte, const PartOptions& o
     }
     hard = head_mask;
     part.kind = "head";
-    part.face = true;
+    part.detector = PartDetector::cascade;
     std::ostringstream s;
     s << "face detected at " << face.x << "," << face.y << "," << face.width << ","
       << face.height;
@@ -193,6 +193,7 @@ void automatic_part(const Image& image, const Matte& matte, const PartOptions& o
         !head.empty()) {
       hard = head;
       part.kind = "head";
+      part.detector = PartDetector::silhouette;
       part.reason = (faces.empty() ? "no face detected; " : "no face on the character; ") +
                     std::string("the silhouette above its neck at y = ") + std::to_string(neck);
     }

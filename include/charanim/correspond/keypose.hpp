@@ -4,6 +4,8 @@
 // paper mirrors the head of a comic character and keeps its body); or a second picture of the
 // character; or A deformed by user handles.
 
+#include <optional>
+
 #include <opencv2/core.hpp>
 
 #include "charanim/core/image.hpp"
@@ -25,6 +27,10 @@ struct KeyPoses {
   KeyPose b;
   MovingPart part;                       // what moves (the whole character for two pictures)
   KeyPoseKind kind = KeyPoseKind::mirror;
+  // The face of each pose with its 68 landmarks, when one was read: for mirror poses B's is A's
+  // mirrored with the left–right label permutation (mirrored_landmarks), for two pictures each
+  // picture's own. Landmark k of A corresponds to landmark k of B.
+  std::optional<Face> face_a, face_b;
 };
 
 // B = A with the part mirrored about its axis of symmetry (the centre line of
@@ -43,6 +49,10 @@ KeyPoses make_two_picture_poses(const Image& a, const Matte& matte_a, const Imag
 // whose mirror overlays the part best (least mean absolute difference). It covers `box` where the
 // picture's edges allow it. make_mirror_poses() mirrors inside it.
 cv::Rect symmetric_mirror_box(const cv::Mat& bgr, const cv::Mat& coverage, const cv::Rect& box);
+
+// The box as tall as `box`, centred on the vertical line x = axis, that covers `box` where a
+// picture `width` pixels wide allows it (`box` itself when no such box exists).
+cv::Rect mirror_box_about(double axis, const cv::Rect& box, int width);
 
 // The mirror of a point about `box`'s vertical centre line.
 inline double mirror_x(double x, const cv::Rect& box) { return 2.0 * box.x + box.width - 1.0 - x; }

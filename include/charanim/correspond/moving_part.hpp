@@ -13,6 +13,7 @@
 #include "charanim/core/enum_names.hpp"
 #include "charanim/core/image.hpp"
 #include "charanim/extract/extract.hpp"
+#include "charanim/face/landmarks.hpp"
 
 namespace charanim {
 
@@ -35,12 +36,21 @@ struct PartOptions {
 // Throws Error(usage) for a malformed rectangle.
 PartOptions parse_part(const std::string& value);
 
+// How `auto` found the head: dlib's face landmarks, OpenCV's cascades, the silhouette's neck, or
+// not at all (the whole character moves; also the value for a part the user gave).
+enum class PartDetector { none, dlib, cascade, silhouette };
+CHARANIM_ENUM_NAMES(PartDetector, {PartDetector::none, "none"}, {PartDetector::dlib, "dlib"},
+                    {PartDetector::cascade, "cascade"}, {PartDetector::silhouette, "silhouette"});
+
 struct MovingPart {
   cv::Mat mask;        // CV_8UC1, 255 inside the part, soft at its edge, 0 outside
   cv::Rect box;        // bounding box of the part; mirroring is about its vertical centre line
   std::string kind;    // "head", "whole", "rect" or "mask"
   std::string reason;  // why this part was chosen (for the report)
-  bool face = false;   // a head grown from a face the cascades found
+  PartDetector detector = PartDetector::none;  // how `auto` found the head
+  std::optional<Face> face;     // the face the head was grown from (dlib: with its 68 landmarks)
+  std::optional<double> axis;   // the mirror axis x the part fixes itself (a face: its jaw's
+                                // midline); nullopt = the best axis of symmetry is searched
 };
 
 // Chooses the part for `image` with character `matte`. Throws Error(usage) for a rectangle or
