@@ -54,6 +54,42 @@ void mirror_part_over_rest(const cv::Mat& bgr, const cv::Mat& alpha, const cv::M
   }
 }
 
+// A head mirrored in place of A's own: B = m′·mirror(A) + (1 − m′)·(1 − h)·A in premultiplied
+// terms, where m is the part's soft mask, m′ its mirror and h the hard head (m = 255). Inside
+// the mirrored head B is the mirror; where A's head was and the mirror's is not, B is
+// transparent, so the plate shows there and not A's own head (hair would show twice); in the
+// feather outside the head (the neck under the jaw) the mirrored and the unmirrored picture
+// blend with weights that sum to one, so the seam keeps full coverage and no hard edge.
+void mirror_head_in_place(const cv::Mat& bgr, const cv::Mat& alpha, const cv::Mat& mask,
+                          const cv::Rect& box, cv::Mat* out_bgr, cv::Mat* out_alpha) {
+  const cv::Mat top_bgr = mirrored_in_box(bgr, box);
+  const cv::Mat top_alpha = mirrored_in_box(alpha, box);
+  const cv::Mat top_mask = mirrored_in_box(mask, box);
+  *out_bgr = bgr.clone();
+  *out_alpha = cv::Mat(alpha.size(), CV_8UC1);
+  for (int y = 0; y < alpha.rows; ++y) {
+    const cv::Vec3b* tc = top_bgr.ptr<cv::Vec3b>(y);
+    const cv::Vec3b* rc = bgr.ptr<cv::Vec3b>(y);
+    const std::uint8_t* ta = top_alpha.ptr<std::uint8_t>(y);
+    const std::uint8_t* ra = alpha.ptr<std::uint8_t>(y);
+    const std::uint8_t* tm = top_mask.ptr<std::uint8_t>(y);
+    const std::uint8_t* m = mask.ptr<std::uint8_t>(y);
+    cv::Vec3b* oc = out_bgr->ptr<cv::Vec3b>(y);
+    std::uint8_t* oa = out_alpha->ptr<std::uint8_t>(y);
+    for (int x = 0; x < alpha.cols; ++x) {
+      const double wt = tm[x] / 255.0;
+      const double wr = m[x] == 255 ? 0.0 : 1 - wt;
+      const double at = wt * ta[x] / 255.0, ar = wr * ra[x] / 255.0;
+      const double ao = at + ar;
+      oa[x] = static_cast<std::uint8_t>(std::lround(255 * ao));
+      if (ao > 0) {
+        for (int c = 0; c < 3; ++c)
+          oc[x][c] = static_cast<std::uint8_t>(std::lround((tc[x][c] * at + rc[x][c] * ar) / ao));
+      }
+    }
+  }
+}
+
 // Premultiplied luminance (grey × coverage) of the picture, scaled by `scale`.
 cv::Mat premultiplied_grey(const cv::Mat& bgr, const cv::Mat& coverage, double scale) {
   cv::Mat grey, a;
@@ -141,6 +177,8 @@ KeyPoses make_mirror_poses(const Image& image, const Matte& matte, const MovingP
     // The whole character: B is the plain mirror inside the box.
     poses.b.bgr = flipped_bgr;
     poses.b.alpha = flipped_alpha;
+  } else if (part.kind == "head") {
+    mirror_head_in_place(image.bgr, matte.alpha, part.mask, box, &poses.b.bgr, &poses.b.alpha);
   } else {
     mirror_part_over_rest(image.bgr, matte.alpha, part.mask, box, &poses.b.bgr, &poses.b.alpha);
   }

@@ -33,11 +33,14 @@ struct KeyPoses {
   std::optional<Face> face_a, face_b;
 };
 
-// B = A with the part mirrored about its axis of symmetry (the centre line of
-// symmetric_mirror_box(), which becomes the returned part's box), x ↦ 2·axis − x: the part's
-// layer (A weighted by the part's soft mask) is mirrored and laid over A. Where the mirrored
-// part does not cover what the part covered, B keeps A's own pixels (B's coverage is never less
-// than A's). For the whole character B is the plain mirror inside the box.
+// B = A with the part mirrored about its axis (part.axis when the part fixes one, else the
+// centre line of symmetric_mirror_box(); the box centred on it becomes the returned part's box),
+// x ↦ 2·axis − x. A head replaces A's own: where A's head was and the mirrored head is not, B is
+// transparent (the background plate shows, not the head twice), and in the soft edge outside
+// the head (the neck under the jaw) the mirror and A blend at full coverage. A rectangle or mask
+// part is laid over A instead: where it does not cover what the part covered, B keeps A's own
+// pixels (B's coverage is never less than A's). For the whole character B is the plain mirror
+// inside the box.
 KeyPoses make_mirror_poses(const Image& image, const Matte& matte, const MovingPart& part);
 
 // A from the first picture and its matte, B from the second picture and its matte (same size).
