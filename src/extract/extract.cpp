@@ -68,6 +68,15 @@ constexpr double kProposalPadding = 0.10;  // a proposal is padded by this share
 // A proposal counts this much less than its box_score: a box around a part of the character (a
 // coat without the head) can score about as well as the box around all of it.
 constexpr double kProposalMargin = 0.015;
+// A person's box from a face box (dlib's: brows to chin): this × the face's width each side of
+// its centre (shoulders are about three head widths across, the arms beside them) and this × its
+// height above it (forehead and hair); the body runs to the picture's bottom.
+constexpr double kPersonHalfWidth = 2.2;
+constexpr double kHairAbove = 0.8;
+// The face's core, an ellipse of these × the face box's width and height about its centre (eyes,
+// nose, mouth, cheeks), is the character for certain.
+constexpr double kFaceCoreWidth = 0.6;
+constexpr double kFaceCoreHeight = 0.7;
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) {
@@ -352,12 +361,14 @@ enum : std::size_t {
   kInner,          // 15 % in from the frame
   kStrictRegions,  // the stricter regions' box
   kOpenBottom,     // 3 % in from the frame, its bottom side the frame's
+  kFace,           // the person's box grown from the face
   kFirstProposal   // the edge-box proposals, best first
 };
 
 // Which kind of box candidate `i` is, as the report names it.
 std::string kind_of(std::size_t i) {
   if (i >= kFirstProposal) return "edge-box";
+  if (i == kFace) return "face";
   return i == kStrictRegions ? "strict-regions" : i == kOpenBottom ? "open-bottom" : "centred";
 }
 
@@ -374,11 +385,26 @@ std::size_t best_candidate(const std::vector<Candidate>& candidates) {
 
 using BoxJob = std::pair<std::size_t, cv::Rect>;  // candidate index, box at choice_size
 
-// The boxes of the frame, tried while the regions are found.
-std::vector<BoxJob> frame_boxes(cv::Size q) {
-  return {{kCentred, centred_box(q, 0.03)},
-          {kOpenBottom, centred_box(q, 0.03, true)},
-          {kInner, centred_box(q, 0.15)}};
+// A person's box grown from a face box (both at the same scale), within `frame`: the hair above
+// the face, the shoulders and arms beside it, the body below it to the picture's bottom.
+cv::Rect person_box(const cv::Rect2d& face, const cv::Rect& frame) {
+  const double cx = face.x + face.width / 2;
+  const cv::Point tl(static_cast<int>(std::lround(cx - kPersonHalfWidth * face.width)),
+                     static_cast<int>(std::lround(face.y - kHairAbove * face.height)));
+  const cv::Point br(static_cast<int>(std::lround(cx + kPersonHalfWidth * face.width)), frame.br().y);
+  return cv::Rect(tl, br) & frame;
+}
+
+// The boxes of the frame and of the face (if any), tried while the regions are found.
+std::vector<BoxJob> frame_boxes(cv::Size q, const std::optional<cv::Rect2d>& face, double scale) {
+  std::vector<BoxJob> boxes{{kCentred, centred_box(q, 0.03)},
+                            {kOpenBottom, centred_box(q, 0.03, true)},
+                            {kInner, centred_box(q, 0.15)}};
+  if (face) {
+    const cv::Rect2d f(face->x * scale, face->y * scale, face->width * scale, face->height * scale);
+    boxes.emplace_back(kFace, person_box(f, centred_box(q, 0.03, true)));
+  }
+  return boxes;
 }
 
 // The boxes known once the regions are: the stricter regions' and the edge-box proposals'.
@@ -405,10 +431,22 @@ void add_box_jobs(const std::vector<BoxJob>& boxes, const cv::Mat& quick,
     });
 }
 
+// A face found in the picture is the character's: a box that cuts its core off is no candidate.
+void drop_boxes_that_cut(const cv::Rect2d& face, double scale, std::vector<Candidate>& candidates) {
+  const cv::Point2d c((face.x + face.width / 2) * scale, (face.y + face.height / 2) * scale);
+  const double hx = kFaceCoreWidth * face.width * scale / 2;
+  const double hy = kFaceCoreHeight * face.height * scale / 2;
+  const cv::Rect2d core(c.x - hx, c.y - hy, 2 * hx, 2 * hy);
+  for (Candidate& k : candidates)
+    if (k.box.area() > 0 && (cv::Rect2d(k.box) & core).area() < core.area() - 1e-9)
+      k.score = -std::numeric_limits<double>::infinity();
+}
+
 // Steps 1–2 with the box choice beside them: the regions (and the proposals) on one thread, the
 // frame's boxes on the others; then the boxes the regions give. `candidates` stays empty when no
 // box choice runs.
 FoundRegions regions_and_boxes(const Sizes& z, const ExtractOptions& o, bool choosing,
+                               const std::optional<cv::Rect2d>& face,
                                std::vector<Candidate>& candidates) {
   const std::optional<GrabCutPairs> pairs =  // shared by all the quick passes
       choosing ? std::optional<GrabCutPairs>(std::in_place, z.quick) : std::nullopt;
@@ -421,14 +459,38 @@ FoundRegions regions_and_boxes(const Sizes& z, const ExtractOptions& o, bool cho
     if (choosing && found.regions.box.area() > 0)
       proposals = edge_box_proposals(z.quick, o.proposals);
   }};
-  if (choosing) add_box_jobs(frame_boxes(z.quick.size()), z.quick, *pairs, o, candidates, jobs);
+  if (choosing)
+    add_box_jobs(frame_boxes(z.quick.size(), face, z.cs), z.quick, *pairs, o, candidates, jobs);
   run_side_by_side(jobs);
   if (choosing && found.regions.box.area() > 0) {
     jobs.clear();
     add_box_jobs(region_boxes(found.regions, proposals, z), z.quick, *pairs, o, candidates, jobs);
     run_side_by_side(jobs);
   }
+  if (face) drop_boxes_that_cut(*face, z.cs, candidates);
   return found;
+}
+
+// The face's core at working size (0/255), where the box holds it all; else empty.
+cv::Mat face_core(const std::optional<cv::Rect2d>& face, const cv::Rect& box, const Sizes& z) {
+  if (!face) return {};
+  const cv::Point2d c((face->x + face->width / 2) * z.ws, (face->y + face->height / 2) * z.ws);
+  const cv::Size2d axes(kFaceCoreWidth * face->width * z.ws / 2,
+                        kFaceCoreHeight * face->height * z.ws / 2);
+  const cv::Rect core(cv::Point(static_cast<int>(c.x - axes.width), static_cast<int>(c.y - axes.height)),
+                      cv::Point(static_cast<int>(c.x + axes.width) + 1, static_cast<int>(c.y + axes.height) + 1));
+  if ((core & box) != core) return {};
+  cv::Mat m = cv::Mat::zeros(z.working.size(), CV_8U);
+  cv::ellipse(m, cv::RotatedRect(c, cv::Size2f(2 * axes.width, 2 * axes.height), 0), 255, cv::FILLED);
+  return m;
+}
+
+// The regions' character and the face's core as definite character.
+void add_face_core(GrabCutInput& in, const std::optional<cv::Rect2d>& face, const Sizes& z) {
+  const cv::Mat core = face_core(face, in.box, z);
+  if (core.empty()) return;
+  if (in.sure_fg.empty()) in.sure_fg = core;
+  else in.sure_fg |= core;
 }
 
 // GrabCut from the regions' box and seeds, first pass included: with no box choice, or when no
@@ -474,8 +536,8 @@ void report_choice(const std::vector<Candidate>& candidates, std::size_t won, co
 
 // Step 3's input: from the user's rectangle or mask, the box choice's winner, or the regions.
 GrabCutInput grabcut_input(const ExtractOptions& o, const CharacterRegions& regions,
-                           const std::vector<Candidate>& candidates, const Sizes& z,
-                           Matte& matte) {
+                           const std::vector<Candidate>& candidates,
+                           const std::optional<cv::Rect2d>& face, const Sizes& z, Matte& matte) {
   const cv::Size w = z.working.size();
   GrabCutInput gc;
   gc.bgr = z.working;
@@ -501,9 +563,12 @@ GrabCutInput grabcut_input(const ExtractOptions& o, const CharacterRegions& regi
     if (!candidates.empty()) {
       const std::size_t won = best_candidate(candidates);
       report_choice(candidates, won, z, matte.summary);
-      return chosen_input(candidates, won, regions, z);
+      GrabCutInput chosen = chosen_input(candidates, won, regions, z);
+      add_face_core(chosen, face, z);
+      return chosen;
     }
     gc = regions_input(regions, z);
+    add_face_core(gc, face, z);
   }
   // No box choice ran: the first pass runs on its own at choice_size.
   gc.coarse_fg = quick_grabcut(z.quick, scale_rect(gc.box, z.cs / z.ws, z.quick.size()),
@@ -574,7 +639,8 @@ void full_size_matte(const Image& image, const cv::Mat& hard_small, const Charac
 
 }  // namespace
 
-Matte extract_character(const Image& image, const ExtractOptions& options) {
+Matte extract_character(const Image& image, const ExtractOptions& options,
+                        const std::vector<cv::Rect2d>& faces) {
   ensure_valid(options);
   CHARANIM_ASSERT(!image.bgr.empty());
   const auto t0 = Clock::now();
@@ -590,8 +656,10 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   const Sizes z = picture_sizes(image, options);
   const bool choosing = !options.hint_rect && options.hint_mask.empty() && options.choose_box;
 
+  std::optional<cv::Rect2d> face;
+  if (!faces.empty()) face = faces.front();
   std::vector<Candidate> candidates;
-  const FoundRegions found = regions_and_boxes(z, options, choosing, candidates);
+  const FoundRegions found = regions_and_boxes(z, options, choosing, face, candidates);
   const CharacterRegions& regions = found.regions;
   summary.phases = found.phases;
   summary.regions = static_cast<int>(regions.info.size());
@@ -599,7 +667,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options) {
   summary.regions_ms = ms_since(t0);
 
   const auto t1 = Clock::now();
-  const GrabCutInput gc = grabcut_input(options, regions, candidates, z, matte);
+  const GrabCutInput gc = grabcut_input(options, regions, candidates, face, z, matte);
   summary.working_box = scale_rect(gc.box, 1.0 / z.ws, z.full);
   const cv::Mat hard_small = working_size_grabcut(gc, options);
   summary.grabcut_ms = ms_since(t1);

@@ -93,10 +93,15 @@ struct ExtractOptions {
   std::optional<std::string> validate() const;
 };
 
-// Finds the character. Throws Error(nothing_to_animate) when the picture has none (uniform,
-// fully transparent, or nothing stands out from its border), Error(input) for a hint that does
-// not fit the picture.
-Matte extract_character(const Image& image, const ExtractOptions& options = {});
+// Finds the character. `faces` are the boxes of faces found in the picture (full-size pixels,
+// best first, e.g. face/landmarks.hpp's): the first guides the box choice — a person's box grown
+// from it (the hair above, the shoulders beside, the body below to the picture's bottom) is one
+// more candidate ("face") — and its core is definite character in GrabCut wherever the chosen
+// box holds it. Throws Error(nothing_to_animate) when the picture has none (uniform, fully
+// transparent, or nothing stands out from its border), Error(input) for a hint that does not
+// fit the picture.
+Matte extract_character(const Image& image, const ExtractOptions& options = {},
+                        const std::vector<cv::Rect2d>& faces = {});
 
 // Parses "x,y,w,h" (integers, w and h > 0). Throws Error(usage) naming the problem.
 cv::Rect parse_rect(const std::string& text);
