@@ -92,12 +92,11 @@ int run_extract(ExtractCli& cli) {
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const Matte matte = [&] {
     try {
-      std::vector<cv::Rect2d> boxes;
-      if (!image.has_alpha()) {
-        charanim::FaceOptions fo;
-        for (const auto& f : detect_faces(image.bgr, fo)) boxes.push_back(f.box);
-      }
-      return extract_character(image, cli.options, boxes);
+      return extract_character(image, cli.options, [&] {
+        std::vector<cv::Rect2d> boxes;
+        for (const Face& f : detect_faces(image.bgr, FaceOptions{})) boxes.push_back(f.box);
+        return boxes;
+      });
     } catch (const Error& e) {
       throw Error(e.code(), cli.input + ": " + e.what());  // name the file in the one line
     }

@@ -395,23 +395,24 @@ cv::Rect person_box(const cv::Rect2d& face, const cv::Rect& frame) {
   return cv::Rect(tl, br) & frame;
 }
 
-// The boxes of the frame and of the face (if any), tried while the regions are found.
-std::vector<BoxJob> frame_boxes(cv::Size q, const std::optional<cv::Rect2d>& face, double scale) {
-  std::vector<BoxJob> boxes{{kCentred, centred_box(q, 0.03)},
-                            {kOpenBottom, centred_box(q, 0.03, true)},
-                            {kInner, centred_box(q, 0.15)}};
-  if (face) {
-    const cv::Rect2d f(face->x * scale, face->y * scale, face->width * scale, face->height * scale);
-    boxes.emplace_back(kFace, person_box(f, centred_box(q, 0.03, true)));
-  }
-  return boxes;
+// The boxes of the frame, tried while the regions are found.
+std::vector<BoxJob> frame_boxes(cv::Size q) {
+  return {{kCentred, centred_box(q, 0.03)},
+          {kOpenBottom, centred_box(q, 0.03, true)},
+          {kInner, centred_box(q, 0.15)}};
 }
 
-// The boxes known once the regions are: the stricter regions' and the edge-box proposals'.
+// The boxes known once the regions are: the stricter regions', the face's and the edge-box
+// proposals'.
 std::vector<BoxJob> region_boxes(const CharacterRegions& regions,
-                                 const std::vector<cv::Rect>& proposals, const Sizes& z) {
+                                 const std::vector<cv::Rect>& proposals,
+                                 const std::optional<cv::Rect2d>& face, const Sizes& z) {
   const cv::Size q = z.quick.size();
   std::vector<BoxJob> boxes;
+  if (face) {
+    const cv::Rect2d f(face->x * z.cs, face->y * z.cs, face->width * z.cs, face->height * z.cs);
+    boxes.emplace_back(kFace, person_box(f, centred_box(q, 0.03, true)));
+  }
   if (regions.strict_box.area() > 0)
     boxes.emplace_back(kStrictRegions,
                        padded(scale_rect(regions.strict_box, z.cs / z.rs, q), z.qpad, q));
@@ -431,6 +432,13 @@ void add_box_jobs(const std::vector<BoxJob>& boxes, const cv::Mat& quick,
     });
 }
 
+std::optional<cv::Rect2d> first_face(const FaceBoxes& faces) {
+  if (!faces) return std::nullopt;
+  const std::vector<cv::Rect2d> boxes = faces();
+  if (boxes.empty()) return std::nullopt;
+  return boxes.front();
+}
+
 // A face found in the picture is the character's: a box that cuts its core off is no candidate.
 void drop_boxes_that_cut(const cv::Rect2d& face, double scale, std::vector<Candidate>& candidates) {
   const cv::Point2d c((face.x + face.width / 2) * scale, (face.y + face.height / 2) * scale);
@@ -446,7 +454,7 @@ void drop_boxes_that_cut(const cv::Rect2d& face, double scale, std::vector<Candi
 // frame's boxes on the others; then the boxes the regions give. `candidates` stays empty when no
 // box choice runs.
 FoundRegions regions_and_boxes(const Sizes& z, const ExtractOptions& o, bool choosing,
-                               const std::optional<cv::Rect2d>& face,
+                               const FaceBoxes& faces, std::optional<cv::Rect2d>& face,
                                std::vector<Candidate>& candidates) {
   const std::optional<GrabCutPairs> pairs =  // shared by all the quick passes
       choosing ? std::optional<GrabCutPairs>(std::in_place, z.quick) : std::nullopt;
@@ -459,12 +467,13 @@ FoundRegions regions_and_boxes(const Sizes& z, const ExtractOptions& o, bool cho
     if (choosing && found.regions.box.area() > 0)
       proposals = edge_box_proposals(z.quick, o.proposals);
   }};
-  if (choosing)
-    add_box_jobs(frame_boxes(z.quick.size(), face, z.cs), z.quick, *pairs, o, candidates, jobs);
+  if (choosing) add_box_jobs(frame_boxes(z.quick.size()), z.quick, *pairs, o, candidates, jobs);
   run_side_by_side(jobs);
+  face = first_face(faces);  // found meanwhile by the caller
   if (choosing && found.regions.box.area() > 0) {
     jobs.clear();
-    add_box_jobs(region_boxes(found.regions, proposals, z), z.quick, *pairs, o, candidates, jobs);
+    add_box_jobs(region_boxes(found.regions, proposals, face, z), z.quick, *pairs, o, candidates,
+                 jobs);
     run_side_by_side(jobs);
   }
   if (face) drop_boxes_that_cut(*face, z.cs, candidates);
@@ -485,12 +494,9 @@ cv::Mat face_core(const std::optional<cv::Rect2d>& face, const cv::Rect& box, co
   return m;
 }
 
-// The regions' character and the face's core as definite character.
+// The face's core as definite character, where the box holds it.
 void add_face_core(GrabCutInput& in, const std::optional<cv::Rect2d>& face, const Sizes& z) {
-  const cv::Mat core = face_core(face, in.box, z);
-  if (core.empty()) return;
-  if (in.sure_fg.empty()) in.sure_fg = core;
-  else in.sure_fg |= core;
+  in.certain_fg = face_core(face, in.box, z);
 }
 
 // GrabCut from the regions' box and seeds, first pass included: with no box choice, or when no
@@ -640,7 +646,7 @@ void full_size_matte(const Image& image, const cv::Mat& hard_small, const Charac
 }  // namespace
 
 Matte extract_character(const Image& image, const ExtractOptions& options,
-                        const std::vector<cv::Rect2d>& faces) {
+                        const FaceBoxes& faces) {
   ensure_valid(options);
   CHARANIM_ASSERT(!image.bgr.empty());
   const auto t0 = Clock::now();
@@ -657,9 +663,8 @@ Matte extract_character(const Image& image, const ExtractOptions& options,
   const bool choosing = !options.hint_rect && options.hint_mask.empty() && options.choose_box;
 
   std::optional<cv::Rect2d> face;
-  if (!faces.empty()) face = faces.front();
   std::vector<Candidate> candidates;
-  const FoundRegions found = regions_and_boxes(z, options, choosing, face, candidates);
+  const FoundRegions found = regions_and_boxes(z, options, choosing, faces, face, candidates);
   const CharacterRegions& regions = found.regions;
   summary.phases = found.phases;
   summary.regions = static_cast<int>(regions.info.size());

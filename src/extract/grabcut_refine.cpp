@@ -155,6 +155,7 @@ void constrained_pass(const GrabCutInput& in, const cv::Rect& box, const GrabCut
   // Only where the first pass agrees, so a wrongly chosen region does not force itself in.
   if (!in.sure_fg.empty()) mask.setTo(cv::GC_FGD, eroded(in.sure_fg, r) & fg_now);
   if (!in.sure_bg.empty()) mask.setTo(cv::GC_BGD, eroded(in.sure_bg, r));
+  if (!in.certain_fg.empty()) mask.setTo(cv::GC_FGD, in.certain_fg);
   cv::Mat outside(in.bgr.size(), CV_8U, cv::Scalar(255));
   outside(box).setTo(0);
   mask.setTo(cv::GC_BGD, outside);

@@ -27,6 +27,7 @@
 // the box of step 2, a user mask replaces steps 2–3's seeds.
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -93,15 +94,19 @@ struct ExtractOptions {
   std::optional<std::string> validate() const;
 };
 
-// Finds the character. `faces` are the boxes of faces found in the picture (full-size pixels,
-// best first, e.g. face/landmarks.hpp's): the first guides the box choice — a person's box grown
-// from it (the hair above, the shoulders beside, the body below to the picture's bottom) is one
-// more candidate ("face") — and its core is definite character in GrabCut wherever the chosen
-// box holds it. Throws Error(nothing_to_animate) when the picture has none (uniform, fully
-// transparent, or nothing stands out from its border), Error(input) for a hint that does not
-// fit the picture.
+// The boxes of the faces found in the picture (full-size pixels, best first, e.g. from
+// face/landmarks.hpp's detect_faces), asked for once, when the Chan–Vese regions are found: a
+// caller can find them meanwhile on a thread of its own.
+using FaceBoxes = std::function<std::vector<cv::Rect2d>()>;
+
+// Finds the character. The first of `faces` (when given and not empty) guides it: a person's
+// box grown from the face (the hair above, the shoulders beside, the body below to the picture's
+// bottom) is one more box candidate ("face"), a box that cuts the face's core off is none, and
+// the core is definite character in GrabCut. Throws Error(nothing_to_animate) when the picture
+// has none (uniform, fully transparent, or nothing stands out from its border), Error(input) for
+// a hint that does not fit the picture; rethrows what `faces` throws.
 Matte extract_character(const Image& image, const ExtractOptions& options = {},
-                        const std::vector<cv::Rect2d>& faces = {});
+                        const FaceBoxes& faces = {});
 
 // Parses "x,y,w,h" (integers, w and h > 0). Throws Error(usage) naming the problem.
 cv::Rect parse_rect(const std::string& text);

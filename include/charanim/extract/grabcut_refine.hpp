@@ -54,6 +54,8 @@ struct GrabCutInput {
   cv::Rect box;           // box of the character (working size)
   cv::Mat sure_fg;        // CV_8U 255 = a character region (eroded here), may be empty
   cv::Mat sure_bg;        // CV_8U 255 = definite background (eroded here), may be empty
+  cv::Mat certain_fg;     // CV_8U 255 = the character whatever the first pass says (a face's
+                          // core), not eroded, may be empty
   cv::Mat coarse_fg;      // CV_8U 255 = the first pass's character found at a smaller size, may be empty:
                           // when given, it replaces the first pass (any size, resized here)
   const GrabCutPairs* pairs = nullptr;  // `bgr`'s pair weights when several passes share

@@ -1,5 +1,6 @@
 #include "charanim/extract/extract.hpp"
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <tuple>
@@ -332,6 +333,53 @@ TEST(ExtractCli, BadHintsExitWithOneLine) {
   auto missing = test::run_cli({"extract", in, "-o", out, "--mask", (dir / "none.png").string()});
   EXPECT_EQ(missing.exit_code, 3);
   EXPECT_FALSE(std::filesystem::exists(out));
+}
+
+}  // namespace
+}  // namespace charanim
+
+namespace charanim {
+namespace {
+
+// A person whose face is in the background's own colours: a red body under a grey head on a
+// grey ground. Nothing but the face tells the head from the ground.
+cv::Mat person_with_a_hidden_face() {
+  cv::Mat bgr(320, 240, CV_8UC3);
+  cv::randu(bgr, cv::Scalar(95, 95, 95), cv::Scalar(110, 110, 110));
+  cv::Mat body(bgr(cv::Rect(70, 150, 100, 170)));
+  cv::randu(body, cv::Scalar(30, 30, 180), cv::Scalar(50, 50, 210));
+  cv::Mat neck(bgr(cv::Rect(110, 118, 20, 32)));
+  cv::randu(neck, cv::Scalar(30, 30, 180), cv::Scalar(50, 50, 210));
+  return bgr;
+}
+
+TEST(Extract, AFaceFoundInThePictureIsTheCharacters) {
+  const cv::Mat bgr = person_with_a_hidden_face();
+  const Matte without = extract_character(Image{bgr, cv::Mat()});
+  ASSERT_LT(without.alpha.at<std::uint8_t>(100, 120), 128) << "the grey face alone is ground";
+  int asked = 0;
+  const Matte with = extract_character(Image{bgr, cv::Mat()}, {}, [&] {
+    ++asked;
+    return std::vector<cv::Rect2d>{cv::Rect2d(95, 70, 50, 60)};
+  });
+  EXPECT_EQ(asked, 1);
+  EXPECT_GE(with.alpha.at<std::uint8_t>(100, 120), 128) << "the face's core is the character";
+  EXPECT_GE(with.alpha.at<std::uint8_t>(250, 120), 128) << "and so is the body";
+  bool tried = false;
+  for (const BoxCandidate& c : with.summary.candidates) {
+    tried = tried || c.kind == "face";
+    // Every box left in the choice holds the face's core.
+    if (std::isfinite(c.score)) EXPECT_EQ(c.box & cv::Rect(110, 80, 20, 40), cv::Rect(110, 80, 20, 40)) << c.kind;
+  }
+  EXPECT_TRUE(tried) << "the person's box grown from the face was a candidate";
+}
+
+TEST(Extract, NoFaceLeavesTheExtractionAsItIs) {
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  const Matte plain = extract_character(Image{c.bgr, cv::Mat()});
+  const Matte none = extract_character(Image{c.bgr, cv::Mat()}, {},
+                                       [] { return std::vector<cv::Rect2d>{}; });
+  EXPECT_EQ(cv::norm(plain.alpha, none.alpha, cv::NORM_INF), 0);
 }
 
 }  // namespace
