@@ -77,6 +77,11 @@ constexpr double kHairAbove = 0.8;
 // nose, mouth, cheeks), is the character for certain.
 constexpr double kFaceCoreWidth = 0.6;
 constexpr double kFaceCoreHeight = 0.7;
+// The chest of an upright person: this × the face's width each side of its centre, from this ×
+// its height under the chin, this × its height tall.
+constexpr double kChestHalfWidth = 0.4;
+constexpr double kChestBelow = 0.6;
+constexpr double kChestHeight = 0.8;
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t) {
@@ -439,14 +444,35 @@ std::optional<cv::Rect2d> first_face(const FaceBoxes& faces) {
   return boxes.front();
 }
 
-// A face found in the picture is the character's: a box that cuts its core off is no candidate.
-void drop_boxes_that_cut(const cv::Rect2d& face, double scale, std::vector<Candidate>& candidates) {
-  const cv::Point2d c((face.x + face.width / 2) * scale, (face.y + face.height / 2) * scale);
-  const double hx = kFaceCoreWidth * face.width * scale / 2;
-  const double hy = kFaceCoreHeight * face.height * scale / 2;
-  const cv::Rect2d core(c.x - hx, c.y - hy, 2 * hx, 2 * hy);
+// What a face found in the picture makes certain of the person, at `scale`: the face's core (an
+// ellipse in `core`'s rectangle) and the chest under the chin (`chest`), both within `frame`.
+struct PersonCore {
+  cv::Rect2d core, chest;
+};
+
+PersonCore person_core(const cv::Rect2d& face, double scale, cv::Size frame) {
+  const cv::Rect2d f(face.x * scale, face.y * scale, face.width * scale, face.height * scale);
+  const double cx = f.x + f.width / 2, cy = f.y + f.height / 2;
+  const double hx = kFaceCoreWidth * f.width / 2, hy = kFaceCoreHeight * f.height / 2;
+  const cv::Rect2d inside(0, 0, frame.width, frame.height);
+  PersonCore p;
+  p.core = cv::Rect2d(cx - hx, cy - hy, 2 * hx, 2 * hy) & inside;
+  p.chest = cv::Rect2d(cx - kChestHalfWidth * f.width, f.br().y + kChestBelow * f.height,
+                       2 * kChestHalfWidth * f.width, kChestHeight * f.height) & inside;
+  return p;
+}
+
+bool holds(const cv::Rect2d& box, const cv::Rect2d& part) {
+  return part.area() <= 0 || (box & part).area() >= part.area() - 1e-9;
+}
+
+// A face found in the picture is the character's, and so is the chest under it: a box that cuts
+// either off is no candidate.
+void drop_boxes_that_cut(const cv::Rect2d& face, double scale, cv::Size frame,
+                         std::vector<Candidate>& candidates) {
+  const PersonCore p = person_core(face, scale, frame);
   for (Candidate& k : candidates)
-    if (k.box.area() > 0 && (cv::Rect2d(k.box) & core).area() < core.area() - 1e-9)
+    if (k.box.area() > 0 && !(holds(k.box, p.core) && holds(k.box, p.chest)))
       k.score = -std::numeric_limits<double>::infinity();
 }
 
@@ -476,25 +502,26 @@ FoundRegions regions_and_boxes(const Sizes& z, const ExtractOptions& o, bool cho
                  jobs);
     run_side_by_side(jobs);
   }
-  if (face) drop_boxes_that_cut(*face, z.cs, candidates);
+  if (face) drop_boxes_that_cut(*face, z.cs, z.quick.size(), candidates);
   return found;
 }
 
-// The face's core at working size (0/255), where the box holds it all; else empty.
+// The face's core and the chest under it at working size (0/255), as far as the box holds them.
 cv::Mat face_core(const std::optional<cv::Rect2d>& face, const cv::Rect& box, const Sizes& z) {
   if (!face) return {};
-  const cv::Point2d c((face->x + face->width / 2) * z.ws, (face->y + face->height / 2) * z.ws);
-  const cv::Size2d axes(kFaceCoreWidth * face->width * z.ws / 2,
-                        kFaceCoreHeight * face->height * z.ws / 2);
-  const cv::Rect core(cv::Point(static_cast<int>(c.x - axes.width), static_cast<int>(c.y - axes.height)),
-                      cv::Point(static_cast<int>(c.x + axes.width) + 1, static_cast<int>(c.y + axes.height) + 1));
-  if ((core & box) != core) return {};
+  const PersonCore p = person_core(*face, z.ws, z.working.size());
   cv::Mat m = cv::Mat::zeros(z.working.size(), CV_8U);
-  cv::ellipse(m, cv::RotatedRect(c, cv::Size2f(2 * axes.width, 2 * axes.height), 0), 255, cv::FILLED);
+  const cv::Point2f c(static_cast<float>(p.core.x + p.core.width / 2),
+                      static_cast<float>(p.core.y + p.core.height / 2));
+  cv::ellipse(m, cv::RotatedRect(c, cv::Size2f(p.core.size()), 0), 255, cv::FILLED);
+  m(cv::Rect(p.chest)).setTo(255);
+  cv::Mat outside(m.size(), CV_8U, cv::Scalar(255));
+  outside(box & cv::Rect(cv::Point(), m.size())).setTo(0);
+  m.setTo(0, outside);
   return m;
 }
 
-// The face's core as definite character, where the box holds it.
+// The face's core and the chest as definite character.
 void add_face_core(GrabCutInput& in, const std::optional<cv::Rect2d>& face, const Sizes& z) {
   in.certain_fg = face_core(face, in.box, z);
 }
