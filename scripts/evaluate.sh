@@ -22,8 +22,9 @@ ln -s "$(cd "$data/.." && pwd)" "$tmp/shared"
 cmake -S "$tmp/charanim" -B "$tmp/build" -G Ninja -DCMAKE_BUILD_TYPE=Release \
   -DCHARANIM_BUILD_TESTS=OFF -DCHARANIM_BUILD_BENCHMARKS=OFF >/dev/null
 start=$(date +%s)
-ninja -C "$tmp/build" -j"$jobs" charanim_cli evaluate_extraction evaluate >&2
+ninja -C "$tmp/build" -j"$jobs" charanim_cli evaluate_extraction evaluate_faces evaluate >&2
 build_s=$(( $(date +%s) - start ))
 "$tmp/build/tools/evaluate" "$data" -o "$root/docs/evaluation.md" \
-  --extraction-tool "$tmp/build/tools/evaluate_extraction" --commit "$commit" \
+  --extraction-tool "$tmp/build/tools/evaluate_extraction" \
+  --faces-tool "$tmp/build/tools/evaluate_faces" --commit "$commit" \
   --build "clean Release build of the committed tree, built in ${build_s} s with -j$jobs" "$@"

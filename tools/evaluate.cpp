@@ -7,12 +7,15 @@
 //               reconstruction L1 per deformer beside OpenCV DIS (MEDIUM)
 //   mirror      portraits/ and composites/: compare_deformers in mirror mode — ghosting ratio,
 //               fold-over, temporal jump, fit rms, per deformer
+//   faces       faces/ and portraits/ through evaluate_faces (the face metrics read by dlib on
+//               the rendered frames), its table quoted; only with --faces-tool
 //   timings     medians of the stage times over the runs above
 //
 // ERBF + LOESS (the paper's method, `erbf`) is set against every other deformer on every metric;
 // each loss is listed in words.
 //
-// Usage: evaluate DATA_DIR -o REPORT.md --extraction-tool PATH [--commit HASH] [--build TEXT]
+// Usage: evaluate DATA_DIR -o REPORT.md --extraction-tool PATH [--faces-tool PATH]
+//        [--commit HASH] [--build TEXT]
 //        [--mirror-every N] [--twopose-every N] [--extraction-every N] [--only SUBSTRING]
 // --*-every N keeps every N-th picture (sorted by name, from the first): an even subsample whose
 // size the report states.
@@ -45,6 +48,7 @@ struct Settings {
   fs::path data;
   fs::path output;
   fs::path extraction_tool;
+  fs::path faces_tool;  // empty: no faces section
   std::string commit = "unknown";
   std::string build = "unknown";
   int mirror_every = 1, twopose_every = 1, extraction_every = 1;
@@ -274,6 +278,18 @@ std::string today() {
   return buf;
 }
 
+// The faces section: evaluate_faces over faces/ and portraits/ (its own Markdown table).
+std::string faces_section(const Settings& s) {
+  std::ostringstream md;
+  md << "Read by dlib on frames 0, 6 and 12 of `charanim animate PICTURE -o f.png --frames 24` "
+        "(`tools/evaluate_faces`, independent of the pipeline's own landmarks).\n\n";
+  for (const char* set : {"faces", "portraits"}) {
+    md << "### " << set << "/\n\n"
+       << run_program(quote(s.faces_tool) + " " + quote(s.data / set) + " 2>/dev/null") << "\n";
+  }
+  return md.str();
+}
+
 int evaluate(const Settings& s) {
   const auto start = std::chrono::steady_clock::now();
   std::ostringstream md, extraction_md, twopose_md, mirror_md, timing_md;
@@ -480,6 +496,7 @@ int evaluate(const Settings& s) {
      << extraction_md.str();
   md << "## Two-pose: EPE and reconstruction L1 beside DIS\n\n" << twopose_md.str();
   md << "## Mirror mode: portraits/ and composites/\n\n" << mirror_md.str();
+  if (!s.faces_tool.empty()) md << "## Faces: faces/ and portraits/\n\n" << faces_section(s);
   md << "## Stage timings\n\n" << timing_md.str();
   write_file_atomic(s.output, md.str());
   std::fprintf(stderr, "evaluate: wrote %s in %.1f min\n", s.output.string().c_str(), minutes);
@@ -502,6 +519,7 @@ int main(int argc, char** argv) {
       const bool more = i + 1 < argc;
       if (a == "-o" && more) s.output = argv[++i];
       else if (a == "--extraction-tool" && more) s.extraction_tool = argv[++i];
+      else if (a == "--faces-tool" && more) s.faces_tool = argv[++i];
       else if (a == "--commit" && more) s.commit = argv[++i];
       else if (a == "--build" && more) s.build = argv[++i];
       else if (a == "--mirror-every" && more) s.mirror_every = number(argv[++i]);
@@ -513,7 +531,7 @@ int main(int argc, char** argv) {
     }
     if (s.data.empty() || s.output.empty() || s.extraction_tool.empty()) {
       throw Error(ErrorCode::usage,
-                  "usage: evaluate DATA_DIR -o REPORT.md --extraction-tool PATH [--commit HASH] "
+                  "usage: evaluate DATA_DIR -o REPORT.md --extraction-tool PATH [--faces-tool PATH] [--commit HASH] "
                   "[--build TEXT] [--mirror-every N] [--twopose-every N] [--extraction-every N] "
                   "[--only SUBSTRING]");
     }
