@@ -35,6 +35,8 @@ const char* to_string(AnchorSource s) {
       return "still";
     case AnchorSource::handle:
       return "handle";
+    case AnchorSource::landmark:
+      return "landmark";
   }
   return "unknown";
 }
@@ -281,7 +283,18 @@ void for_each_crossing(std::size_t n, const From& from, const To& to, const Foun
   }
 }
 
-// Removes anchors whose paths cross others, the most-crossing first, until none cross.
+// Whether anchor i goes before anchor j when both cross others: landmark anchors only once no
+// other anchor crosses anything, then the most crossings, then the least trusted, then the last.
+bool drop_before(const AnchorList& list, const std::vector<int>& count, std::size_t i,
+                 std::size_t j) {
+  const bool landmark_i = list.source[i] == AnchorSource::landmark;
+  const bool landmark_j = list.source[j] == AnchorSource::landmark;
+  if (landmark_i != landmark_j) return landmark_j;
+  return count[i] > count[j] || (count[i] == count[j] && list.weight[i] <= list.weight[j]);
+}
+
+// Removes anchors whose paths cross others, the most-crossing first (landmark anchors after all
+// others), until none cross.
 int remove_crossings(AnchorList& list) {
   const std::size_t n = list.size();
   std::vector<std::vector<int>> crosses(n);
@@ -296,14 +309,11 @@ int remove_crossings(AnchorList& list) {
   std::vector<bool> removed(n, false);
   int dropped = 0;
   while (true) {
-    // The anchor with the most live crossings; among equals the least trusted, then the last.
     int worst = -1;
     for (std::size_t i = 0; i < n; ++i) {
       if (removed[i] || count[i] == 0) continue;
-      if (worst < 0 || count[i] > count[worst] ||
-          (count[i] == count[worst] && list.weight[i] <= list.weight[worst])) {
+      if (worst < 0 || drop_before(list, count, i, static_cast<std::size_t>(worst)))
         worst = static_cast<int>(i);
-      }
     }
     if (worst < 0) break;
     removed[worst] = true;
@@ -501,6 +511,52 @@ cv::Point best_layout_move(const cv::Mat& da, const cv::Mat& db, int reach_x, in
   return best;
 }
 
+// At most about 160 of the silhouette samples, each with its order-preserving partner in the part
+// and with itself outside it (where the silhouette stays), appended to `from` → `to`.
+void add_silhouette_samples(const MovingPart& part, const Contour& sil_a, const Contour& sil_b,
+                            const std::vector<int>& dtw, std::vector<Eigen::Vector2d>& from,
+                            std::vector<Eigen::Vector2d>& to) {
+  const int n = static_cast<int>(sil_a.rows());
+  for (int i = 0; i < n; i += std::max(1, n / 160)) {
+    const Eigen::Vector2d a = sil_a.row(i).transpose();
+    const bool still = part.kind != "whole" && at_or_zero(part.mask, a) == 0;
+    from.push_back(a);
+    const Eigen::Vector2d partner = sil_b.row(dtw[static_cast<std::size_t>(i)]).transpose();
+    to.push_back(still ? a : partner);
+  }
+}
+
+// The smooth fold-free map through the partners `from` → `to` (fitted_velocity, then its
+// exponential), as a full-size displacement of a picture of `size`.
+cv::Mat fold_free_map(const std::vector<Eigen::Vector2d>& from,
+                      const std::vector<Eigen::Vector2d>& to, cv::Size size, double sigma) {
+  const int step = std::max(2, static_cast<int>(sigma / 4));
+  return upsampled(exponential(fitted_velocity(from, to, size, sigma, step), step), step, size);
+}
+
+// The smooth fold-free map exp(v) nearest to passing through the partners `from` → `to`: v is
+// fitted to them (fitted_velocity), then, `rounds` times, v += the fit of what exp(v) still
+// misses at the partners (each round a kernel smoothing of the residuals, so that v tends to
+// the interpolant the smoothing alone cannot reach); a full-size displacement of `size`.
+cv::Mat fold_free_interpolant(const std::vector<Eigen::Vector2d>& from,
+                              const std::vector<Eigen::Vector2d>& to, cv::Size size, double sigma,
+                              int rounds) {
+  const int step = std::max(2, static_cast<int>(sigma / 4));
+  cv::Mat velocity = fitted_velocity(from, to, size, sigma, step);
+  cv::Mat map = exponential(velocity, step);
+  std::vector<Eigen::Vector2d> reached(from.size());
+  for (int round = 0; round < rounds; ++round) {
+    for (std::size_t i = 0; i < from.size(); ++i) {
+      const cv::Vec2f u = sample_field(map, static_cast<float>(from[i].x() / step),
+                                       static_cast<float>(from[i].y() / step));
+      reached[i] = from[i] + to[i] - (from[i] + Eigen::Vector2d(u[0], u[1]));
+    }
+    velocity += fitted_velocity(from, reached, size, sigma, step);
+    map = exponential(velocity, step);
+  }
+  return upsampled(map, step, size);
+}
+
 // The smooth fold-free map that holds the silhouette samples (in the part) on their partners and
 // moves a grid over `inner_a` by t, as a full-size displacement.
 cv::Mat layout_shift_map(const KeyPoses& poses, const Contour& sil_a, const Contour& sil_b,
@@ -508,14 +564,7 @@ cv::Mat layout_shift_map(const KeyPoses& poses, const Contour& sil_a, const Cont
                          const Eigen::Vector2d& t, double sigma) {
   const cv::Rect box = poses.part.box;
   std::vector<Eigen::Vector2d> from, to;
-  const int n = static_cast<int>(sil_a.rows());
-  for (int i = 0; i < n; i += std::max(1, n / 160)) {
-    const Eigen::Vector2d a = sil_a.row(i).transpose();
-    const bool still = at_or_zero(poses.part.mask, a) == 0;  // only parts come here
-    from.push_back(a);
-    const Eigen::Vector2d partner = sil_b.row(dtw[static_cast<std::size_t>(i)]).transpose();
-    to.push_back(still ? a : partner);
-  }
+  add_silhouette_samples(poses.part, sil_a, sil_b, dtw, from, to);
   const int grid = std::max(4, std::max(box.width, box.height) / 16);
   for (int y = box.y + grid / 2; y < box.y + box.height; y += grid)
     for (int x = box.x + grid / 2; x < box.x + box.width; x += grid)
@@ -523,9 +572,7 @@ cv::Mat layout_shift_map(const KeyPoses& poses, const Contour& sil_a, const Cont
         from.emplace_back(x, y);
         to.push_back(from.back() + t);
       }
-  const cv::Size size = inner_a.size();
-  const int step = std::max(2, static_cast<int>(sigma / 4));
-  return upsampled(exponential(fitted_velocity(from, to, size, sigma, step), step), step, size);
+  return fold_free_map(from, to, inner_a.size(), sigma);
 }
 
 // Mirror poses, a pre-alignment for features that slide across the part under the mirror: a
@@ -669,6 +716,20 @@ constexpr double kRingWeight = 0.5;
 // Identity anchors on the character outside the part: grid step (pixels) and confidence.
 constexpr int kStillSpacing = 16;
 constexpr double kStillWeight = 0.5;
+// Confidence of landmark anchors, well above the blocks' and the silhouette's: a landmark is a
+// named point of the face, not a match of appearance.
+constexpr double kLandmarkWeight = 8.0;
+// Smoothing width of the landmark field, × the interocular distance: the face's layout moves as
+// a whole, not each feature on its own.
+constexpr double kLandmarkFieldSigma = 0.35;
+// The landmark field ignores the silhouette's partners nearer than this × the interocular
+// distance to a landmark: where a turned face's outline runs by its features, the features lead.
+constexpr double kLandmarkClearance = 0.5;
+// Rounds of residual fitting that bring the landmark field close to its partners.
+constexpr int kLandmarkFieldRounds = 4;
+// The flow inside the face and the feature blocks must agree with the landmark field within
+// this × the interocular distance.
+constexpr double kLandmarkAgreement = 0.2;
 
 // The two silhouettes, sampled alike, and the pairing of their samples.
 struct Silhouettes {
@@ -715,6 +776,70 @@ std::vector<int> silhouette_partners(const Contour& sil_a, const Contour& sil_b,
   return partner;
 }
 
+// Both poses' faces: landmark k of A paired with landmark k of B.
+struct FacePairs {
+  std::vector<Eigen::Vector2d> a, b;  // the pairs whose two points lie in the picture
+  double interocular = 0;             // A's, between the eyes' centres, pixels
+  cv::Mat region;                     // A's face: the landmarks' convex hull, CV_8UC1
+};
+
+Eigen::Vector2d mean_of(const FaceLandmarks& p, int first, int last) {
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  for (int k = first; k <= last; ++k) sum += p[static_cast<std::size_t>(k)];
+  return sum / (last - first + 1);
+}
+
+// The landmark pairs of two poses that both carry a face; nothing without two faces, with fewer
+// than three pairs in the picture, or with eyes less than two pixels apart.
+std::optional<FacePairs> face_pairs(const KeyPoses& poses) {
+  if (!poses.face_a || !poses.face_b) return std::nullopt;
+  const cv::Size size = poses.a.alpha.size();
+  const auto in_picture = [&size](const Eigen::Vector2d& p) {
+    return p.allFinite() && p.x() >= 0 && p.y() >= 0 && p.x() <= size.width - 1 &&
+           p.y() <= size.height - 1;
+  };
+  FacePairs face;
+  std::vector<cv::Point> points;
+  for (int k = 0; k < kFaceLandmarks; ++k) {
+    const Eigen::Vector2d& a = poses.face_a->landmarks[static_cast<std::size_t>(k)];
+    const Eigen::Vector2d& b = poses.face_b->landmarks[static_cast<std::size_t>(k)];
+    if (!in_picture(a) || !in_picture(b)) continue;
+    face.a.push_back(a);
+    face.b.push_back(b);
+    points.emplace_back(static_cast<int>(std::lround(a.x())), static_cast<int>(std::lround(a.y())));
+  }
+  const FaceLandmarks& la = poses.face_a->landmarks;
+  face.interocular = (mean_of(la, 42, 47) - mean_of(la, 36, 41)).norm();
+  if (face.a.size() < 3 || !(face.interocular >= 2)) return std::nullopt;
+  std::vector<cv::Point> hull;
+  cv::convexHull(points, hull);
+  face.region = cv::Mat::zeros(size, CV_8UC1);
+  cv::fillConvexPoly(face.region, hull, cv::Scalar(255));
+  return face;
+}
+
+// The landmark field: the smooth fold-free map A → B through the landmark pairs and, for mirror
+// poses, the silhouette's partners (the outline holds while the features slide across the face
+// as one layout), as a full-size displacement.
+cv::Mat landmark_field(const KeyPoses& poses, const Silhouettes& sil, const FacePairs& face) {
+  std::vector<Eigen::Vector2d> from = face.a, to = face.b;
+  if (poses.kind == KeyPoseKind::mirror) {
+    std::vector<Eigen::Vector2d> sil_from, sil_to;
+    add_silhouette_samples(poses.part, sil.a, sil.b, sil.partner, sil_from, sil_to);
+    const double clearance = kLandmarkClearance * face.interocular;
+    for (std::size_t i = 0; i < sil_from.size(); ++i) {
+      bool near = false;
+      for (const Eigen::Vector2d& a : face.a) near = near || (a - sil_from[i]).norm() < clearance;
+      if (near) continue;
+      from.push_back(sil_from[i]);
+      to.push_back(sil_to[i]);
+    }
+  }
+  return fold_free_interpolant(from, to, poses.a.alpha.size(),
+                               std::max(2.0, kLandmarkFieldSigma * face.interocular),
+                               kLandmarkFieldRounds);
+}
+
 // Region boundaries inside the moving part, after each pose's silhouette. Mirror poses: B's
 // labels are A's, mirrored.
 void add_region_contours(const KeyPoses& poses, const cv::Mat& regions_a, const cv::Mat& regions_b,
@@ -749,25 +874,41 @@ void match_feature_blocks(const KeyPoses& poses, const cv::Mat& grey_a, const cv
 // The dense registration of A with B, as the anchors use it.
 struct Registration {
   cv::Mat ab, ba;           // flow A → B, and B → A for the check; empty without flow
+  bool mirror = false;      // the poses are A and its mirror
   bool check = false;       // only where the forward and backward flows agree
-  bool prealigned = false;  // the flow is the interior shift's pre-aligned registration
+  bool prealigned = false;  // the flow refines a pre-alignment (the landmarks' or the shift's)
   cv::Mat inner;            // the character eroded: pixels whose flow is the character's own
+  cv::Mat landmark;         // the landmark field A → B (a displacement); empty without faces
+  cv::Mat face;             // A's face, where the flow must agree with the landmark field
+  double agreement = 0;     // how closely, pixels
 };
 
-// DIS, forward and (for the check) backward. Mirror poses with a moving part: the interior
-// shift's pre-aligned registration replaces DIS alone when it overlays B on A better over the
-// character. The check is for two pictures only: under the mirror, features that trade places
-// make DIS forward and backward settle on different matches, each of which still overlays B on
-// A well.
+// DIS, forward and (for the check) backward. Mirror poses with faces: DIS refines the landmark
+// field. Mirror poses with a moving part and no landmarks: the interior shift's pre-aligned
+// registration replaces DIS alone when it overlays B on A better over the character. The check
+// is for two pictures only: under the mirror, features that trade places make DIS forward and
+// backward settle on different matches, each of which still overlays B on A well.
 Registration register_poses(const KeyPoses& poses, const cv::Mat& grey_a, const cv::Mat& grey_b,
-                            const Silhouettes& sil, const CorrespondOptions& options) {
+                            const Silhouettes& sil, const std::optional<FacePairs>& face,
+                            const CorrespondOptions& options) {
   Registration reg;
   cv::erode(poses.a.alpha >= 128, reg.inner,
             cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
   const bool mirror = poses.kind == KeyPoseKind::mirror;
+  reg.mirror = mirror;
   reg.check = !mirror && options.flow_check;
+  if (face) {
+    reg.landmark = landmark_field(poses, sil, *face);
+    reg.face = face->region;
+    reg.agreement = kLandmarkAgreement * face->interocular;
+  }
   if (!options.use_flow) return reg;
   cv::Mat* backward = reg.check ? &reg.ba : nullptr;
+  if (mirror && face) {
+    dense_registration(grey_a, grey_b, with_inverse(reg.landmark), &reg.ab, backward);
+    reg.prealigned = true;
+    return reg;
+  }
   dense_registration(grey_a, grey_b, CoarseField{}, &reg.ab, backward);
   if (!mirror || !options.mirror_interior_shift || poses.part.kind == "whole" ||
       poses.part.detector == PartDetector::cascade || poses.part.detector == PartDetector::dlib)
@@ -794,6 +935,22 @@ struct BlockCover {
   std::vector<std::pair<Eigen::Vector2d, double>> moved;  // (A position, clearance) of moved blocks
 };
 
+// Whether a block that `sim` carries agrees with the layout the registration has carried as a
+// whole (large, smooth moves that DIS alone cannot make): mirror poses with faces, the landmark
+// field; after the interior shift, the pre-aligned flow. A block that the appearance matching
+// pairs elsewhere (most often with its own mirrored twin, on the far side of that layout) does
+// not.
+bool block_agrees(const Registration& reg, const FeatureBlock& block, const Similarity& sim,
+                  double block_length) {
+  const bool landmarks = reg.mirror && !reg.landmark.empty();
+  if (!landmarks && !reg.prealigned) return true;
+  const cv::Mat& layout = landmarks ? reg.landmark : reg.ab;
+  const double tolerance = landmarks ? reg.agreement : 0.5 * block_length;
+  const cv::Vec2f f = sample_field(layout, static_cast<float>(block.position.x()),
+                                   static_cast<float>(block.position.y()));
+  return (sim(block.position) - block.position - Eigen::Vector2d(f[0], f[1])).norm() <= tolerance;
+}
+
 // Block anchors: each matched block's samples carried by an orientation-preserving similarity.
 BlockCover add_block_anchors(const Correspondence& result, const Registration& reg, int count,
                              const CorrespondOptions& options, AnchorList& list) {
@@ -808,16 +965,7 @@ BlockCover add_block_anchors(const Correspondence& result, const Registration& r
         resample_run(block_samples(bb, result.contours_b), static_cast<int>(pa.size()));
     if (pa.size() < 2 || pb.size() != pa.size()) continue;
     const Similarity sim = fit_similarity(pa, pb, kMaxBlockRotation);
-    if (reg.prealigned) {
-      // A pre-aligned registration has carried the part's layout as a whole (large, smooth
-      // moves that DIS alone cannot make); a block that the appearance matching pairs elsewhere
-      // (most often with its own mirrored twin, on the far side of that layout) is left out.
-      const cv::Vec2f f = sample_field(reg.ab, static_cast<float>(ba.position.x()),
-                                       static_cast<float>(ba.position.y()));
-      if ((sim(ba.position) - ba.position - Eigen::Vector2d(f[0], f[1])).norm() >
-          0.5 * block_length)
-        continue;
-    }
+    if (!block_agrees(reg, ba, sim, block_length)) continue;
     for (const Eigen::Vector2d& p : pa)
       list.add(p, sim(p), options.block_weight, AnchorSource::block);
     if (ba.contour == 0) {
@@ -895,8 +1043,16 @@ void add_silhouette_anchors(const KeyPoses& poses, const Silhouettes& sil, const
   }
 }
 
-// Flow anchors on a grid inside the character and the part, away from moved blocks; returns the
-// number of grid points tried.
+// Whether the flow anchor p → q agrees with the landmark field (always, outside the face).
+bool agrees_with_landmarks(const Registration& reg, const Eigen::Vector2d& p,
+                           const Eigen::Vector2d& q) {
+  if (reg.landmark.empty() || at_or_zero(reg.face, p) == 0) return true;
+  const cv::Vec2f c = sample_field(reg.landmark, static_cast<float>(p.x()), static_cast<float>(p.y()));
+  return (q - p - Eigen::Vector2d(c[0], c[1])).norm() <= reg.agreement;
+}
+
+// Flow anchors on a grid inside the character and the part, away from moved blocks and, in the
+// face, where they agree with the landmark field; returns the number of grid points tried.
 int add_flow_anchors(const KeyPoses& poses, const Registration& reg,
                      const std::vector<std::pair<Eigen::Vector2d, double>>& moved_blocks,
                      double weight, AnchorList& list) {
@@ -912,11 +1068,20 @@ int add_flow_anchors(const KeyPoses& poses, const Registration& reg,
       for (const auto& [c, r] : moved_blocks) near_moved = near_moved || (p - c).norm() < r;
       if (near_moved) continue;
       const auto q = flow_target(reg, p);
-      if (!q || at_or_zero(poses.b.alpha, *q) < 128) continue;
+      if (!q || at_or_zero(poses.b.alpha, *q) < 128 || !agrees_with_landmarks(reg, p, *q))
+        continue;
       list.add(p, *q, weight, AnchorSource::flow);
     }
   }
   return candidates;
+}
+
+// Landmark anchors: landmark k of A → landmark k of B, also where A's matte does not reach (the
+// face is on the character).
+void add_landmark_anchors(const std::optional<FacePairs>& face, AnchorList& list) {
+  if (!face) return;
+  for (std::size_t k = 0; k < face->a.size(); ++k)
+    list.add(face->a[k], face->b[k], kLandmarkWeight, AnchorSource::landmark);
 }
 
 // Identity anchors on a ring around both silhouettes.
@@ -982,9 +1147,11 @@ Correspondence correspond(const KeyPoses& poses, const cv::Mat& regions_a, const
   cv::cvtColor(poses.a.bgr, grey_a, cv::COLOR_BGR2GRAY);
   cv::cvtColor(poses.b.bgr, grey_b, cv::COLOR_BGR2GRAY);
   match_feature_blocks(poses, grey_a, grey_b, options.spacing, options.blocks, result);
-  const Registration reg = register_poses(poses, grey_a, grey_b, sil, options);
+  const std::optional<FacePairs> face = face_pairs(poses);
+  const Registration reg = register_poses(poses, grey_a, grey_b, sil, face, options);
 
   AnchorList list;
+  add_landmark_anchors(face, list);
   const BlockCover blocks = add_block_anchors(result, reg, sil.count(), options, list);
   add_silhouette_anchors(poses, sil, reg, blocks.covered, options.spacing, list);
   if (options.use_flow)

@@ -24,10 +24,50 @@ Eigen::Vector2d point(const nlohmann::json& v, const std::string& where) {
   return p;
 }
 
+// The start of a landmark handle: `face`'s landmark of label `v`.
+Eigen::Vector2d landmark_point(const nlohmann::json& v, const std::string& where,
+                               const std::optional<Face>& face) {
+  if (!v.is_number_integer() || v.get<long long>() < 0 || v.get<long long>() >= kFaceLandmarks) {
+    throw std::invalid_argument(where + " \"landmark\" must be a whole number from 0 to " +
+                                std::to_string(kFaceLandmarks - 1) + ", a label of the 68-point face layout");
+  }
+  const int label = static_cast<int>(v.get<long long>());
+  if (!face) {
+    throw std::invalid_argument(where + " names landmark " + std::to_string(label) +
+                                " but no face with landmarks was found in the picture");
+  }
+  return face->landmarks[static_cast<std::size_t>(label)];
+}
+
+// One handle: {"from": [x, y], "to": [x, y]} or {"landmark": k, "to": [x, y]}, inside the picture.
+Handle parse_handle(const nlohmann::json& h, const std::string& where, cv::Size image_size,
+                    const std::optional<Face>& face) {
+  const bool landmark = h.is_object() && h.contains("landmark");
+  if (!h.is_object() || !h.contains("to") || h.contains("from") == landmark) {
+    throw std::invalid_argument(where + " must be an object with \"to\" and one of \"from\" or \"landmark\"");
+  }
+  for (const auto& [key, value] : h.items()) {
+    (void)value;
+    if (key != "from" && key != "to" && key != "landmark") throw std::invalid_argument(where + " has an unknown key \"" + key + "\"");
+  }
+  Handle handle{landmark ? landmark_point(h["landmark"], where, face) : point(h["from"], where + " \"from\""),
+                point(h["to"], where + " \"to\"")};
+  for (const auto& [label, p] : {std::pair{landmark ? "landmark" : "from", handle.from}, std::pair{"to", handle.to}}) {
+    if (p.x() < 0 || p.y() < 0 || p.x() > image_size.width - 1 || p.y() > image_size.height - 1) {
+      std::ostringstream s;
+      s << where << " \"" << label << "\" (" << p.x() << ", " << p.y() << ") is outside the "
+        << image_size.width << "x" << image_size.height << " picture";
+      throw std::invalid_argument(s.str());
+    }
+  }
+  return handle;
+}
+
 }  // namespace
 
 std::vector<Handle> parse_handles(const std::string& text, const std::string& name,
-                                  cv::Size image_size, std::size_t max_handles) {
+                                  cv::Size image_size, std::size_t max_handles,
+                                  const std::optional<Face>& face) {
   const std::string what = "cannot read handles '" + name + "': ";
   nlohmann::json j;
   try {
@@ -55,24 +95,7 @@ std::vector<Handle> parse_handles(const std::string& text, const std::string& na
   for (std::size_t i = 0; i < j.size(); ++i) {
     const std::string where = "handle " + std::to_string(i + 1);
     try {
-      const nlohmann::json& h = j[i];
-      if (!h.is_object() || !h.contains("from") || !h.contains("to")) {
-        throw std::invalid_argument(where + " must be an object with \"from\" and \"to\"");
-      }
-      for (const auto& [key, value] : h.items()) {
-        (void)value;
-        if (key != "from" && key != "to") throw std::invalid_argument(where + " has an unknown key \"" + key + "\"");
-      }
-      Handle handle{point(h["from"], where + " \"from\""), point(h["to"], where + " \"to\"")};
-      for (const auto& [label, p] : {std::pair{"from", handle.from}, std::pair{"to", handle.to}}) {
-        if (p.x() < 0 || p.y() < 0 || p.x() > image_size.width - 1 || p.y() > image_size.height - 1) {
-          std::ostringstream s;
-          s << where << " \"" << label << "\" (" << p.x() << ", " << p.y() << ") is outside the "
-            << image_size.width << "x" << image_size.height << " picture";
-          throw std::invalid_argument(s.str());
-        }
-      }
-      handles.push_back(handle);
+      handles.push_back(parse_handle(j[i], where, image_size, face));
     } catch (const std::invalid_argument& e) {
       throw Error(ErrorCode::input, what + e.what());
     }
@@ -80,7 +103,8 @@ std::vector<Handle> parse_handles(const std::string& text, const std::string& na
   return handles;
 }
 
-std::vector<Handle> read_handles(const std::filesystem::path& path, cv::Size image_size) {
+std::vector<Handle> read_handles(const std::filesystem::path& path, cv::Size image_size,
+                                 const std::optional<Face>& face) {
   const std::string name = path.string();
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) {
@@ -92,7 +116,7 @@ std::vector<Handle> read_handles(const std::filesystem::path& path, cv::Size ima
   std::ifstream in(path, std::ios::binary);
   std::stringstream s;
   s << in.rdbuf();
-  return parse_handles(s.str(), name, image_size);
+  return parse_handles(s.str(), name, image_size, kMaxHandles, face);
 }
 
 }  // namespace charanim

@@ -13,9 +13,16 @@
 //     the part's inside as one layout (a turned face's features slide across it), kept when it
 //     overlays B on A better than DIS alone;
 //   * identity anchors outside the moving part (a ring around the character, and the
-//     character's own pixels outside the part), so that the rest stays still.
+//     character's own pixels outside the part), so that the rest stays still;
+//   * when both poses carry a face (KeyPoses::face_a, face_b): its 68 landmarks, landmark k of A
+//     paired with landmark k of B, as strong anchors. For mirror poses they, with the
+//     silhouette's partners, give the smooth fold-free pre-alignment that DIS refines (the
+//     eyes, nose and mouth slide across the face as one layout); in both modes the flow inside
+//     the face, and for mirror poses the feature blocks, are kept only where they agree with
+//     that landmark field.
 // Finally anchors whose straight paths cross others are removed, most-crossing first: two
-// anchors that swap sides fold the field: orientation must be kept.
+// anchors that swap sides fold the field: orientation must be kept. Landmark anchors go last:
+// the weaker anchors that cross them are dropped first.
 
 #include <optional>
 #include <string>
@@ -49,7 +56,8 @@ struct CorrespondOptions {
   std::optional<std::string> validate() const;
 };
 
-enum class AnchorSource : int { silhouette, block, flow, ring, still, handle };
+enum class AnchorSource : int { silhouette, block, flow, ring, still, handle, landmark };
+constexpr int kAnchorSources = 7;  // the number of AnchorSource values
 const char* to_string(AnchorSource source);
 
 struct Correspondence {

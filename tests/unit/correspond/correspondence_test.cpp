@@ -1,6 +1,8 @@
 #include "charanim/correspond/correspondence.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <numbers>
 
 #include <gtest/gtest.h>
 #include <Eigen/QR>
@@ -261,6 +263,217 @@ TEST(Correspond, SecondPoseOfAnotherSizeIsAnInputError) {
   EXPECT_THROW(make_two_picture_poses(Image{a.bgr, {}}, matte_of(a.mask), Image{b.bgr, {}},
                                       matte_of(b.mask)),
                Error);
+}
+
+// A frontal face in the 68-point layout, its midline at axis_x and its features (brows, nose,
+// eyes, lips) moved sideways by `shift` (a face turned that way, its jaw line unchanged).
+FaceLandmarks face_template(double axis_x, double y0, double shift) {
+  const auto on_ellipse = [](double cx, double cy, double rx, double ry, double degrees) {
+    const double t = degrees * std::numbers::pi / 180.0;
+    return Eigen::Vector2d(cx + rx * std::cos(t), cy - ry * std::sin(t));
+  };
+  FaceLandmarks p;
+  for (int k = 0; k <= 16; ++k) p[k] = on_ellipse(axis_x, y0, 70, 90, 180.0 + 180.0 * k / 16.0);
+  const double x = axis_x + shift;
+  for (int k = 0; k < 5; ++k) {
+    p[17 + k] = Eigen::Vector2d(x - 55 + 10 * k, y0 - 45 - 2 * k);
+    p[22 + k] = Eigen::Vector2d(x + 15 + 10 * k, y0 - 53 + 2 * k);
+  }
+  for (int k = 0; k < 4; ++k) p[27 + k] = Eigen::Vector2d(x, y0 - 25 + 12 * k);
+  for (int k = 0; k < 5; ++k) p[31 + k] = Eigen::Vector2d(x - 12 + 6 * k, y0 + 28);
+  const double eye_angles[6] = {180, 120, 60, 0, -60, -120};
+  for (int k = 0; k < 6; ++k) {
+    p[36 + k] = on_ellipse(x - 30, y0 - 25, 14, 7, eye_angles[k]);
+    p[42 + k] = on_ellipse(x + 30, y0 - 25, 14, 7, eye_angles[k]);
+  }
+  for (int k = 0; k < 12; ++k) p[48 + k] = on_ellipse(x, y0 + 50, 25, 10, 180 - 30 * k);
+  for (int k = 0; k < 8; ++k) p[60 + k] = on_ellipse(x, y0 + 50, 18, 4, 180 - 45 * k);
+  return p;
+}
+
+cv::Point pixel(const Eigen::Vector2d& p) {
+  return {static_cast<int>(std::lround(p.x())), static_cast<int>(std::lround(p.y()))};
+}
+
+// A portrait: a head (skin, hair above) on a neck and shoulders, its face drawn where the
+// landmarks say (brows, eyes with pupils, a nose, lips), over a plain background.
+struct Portrait {
+  cv::Mat bgr, mask, head;
+  Face face;
+};
+
+Portrait draw_portrait(const FaceLandmarks& landmarks, cv::Size size) {
+  Portrait p;
+  p.bgr = cv::Mat(size, CV_8UC3, cv::Scalar(200, 170, 120));
+  p.mask = cv::Mat::zeros(size, CV_8UC1);
+  p.head = cv::Mat::zeros(size, CV_8UC1);
+  const Eigen::Vector2d c = (landmarks[0] + landmarks[16]) / 2;
+  cv::ellipse(p.head, pixel(c), {82, 112}, 0, 0, 360, 255, cv::FILLED);
+  cv::rectangle(p.mask, cv::Rect(pixel(c).x - 30, pixel(c).y + 90, 60, 50), 255, cv::FILLED);
+  cv::rectangle(p.mask, cv::Rect(pixel(c).x - 110, pixel(c).y + 135, 220, size.height), 255,
+                cv::FILLED);
+  p.bgr.setTo(cv::Scalar(90, 110, 150), p.mask);  // clothes
+  p.mask |= p.head;
+  p.bgr.setTo(cv::Scalar(150, 180, 225), p.head);  // skin
+  cv::ellipse(p.bgr, pixel(c) - cv::Point(0, 75), {80, 40}, 0, 180, 360, cv::Scalar(40, 50, 70),
+              cv::FILLED);  // hair
+  const auto poly = [&](int first, int last, bool closed, const cv::Scalar& colour, int t) {
+    std::vector<cv::Point> pts;
+    for (int k = first; k <= last; ++k) pts.push_back(pixel(landmarks[k]));
+    cv::polylines(p.bgr, pts, closed, colour, t, cv::LINE_AA);
+  };
+  poly(17, 21, false, cv::Scalar(40, 50, 70), 3);
+  poly(22, 26, false, cv::Scalar(40, 50, 70), 3);
+  for (const int first : {36, 42}) {
+    std::vector<cv::Point> eye;
+    for (int k = first; k < first + 6; ++k) eye.push_back(pixel(landmarks[k]));
+    cv::fillConvexPoly(p.bgr, eye, cv::Scalar(245, 245, 245), cv::LINE_AA);
+    cv::circle(p.bgr, pixel((landmarks[first + 1] + landmarks[first + 4]) / 2), 4,
+               cv::Scalar(60, 40, 30), cv::FILLED, cv::LINE_AA);
+  }
+  poly(27, 30, false, cv::Scalar(110, 130, 180), 2);
+  poly(31, 35, false, cv::Scalar(90, 100, 150), 2);
+  poly(48, 59, true, cv::Scalar(70, 70, 170), 3);
+  p.face.landmarks = landmarks;
+  p.face.box = cv::Rect2d(c.x() - 70, c.y() - 70, 141, 141);
+  p.face.score = 1;
+  p.face.yaw_estimate = estimate_yaw(landmarks);
+  return p;
+}
+
+// The mirror poses of a portrait whose head is the part, found as dlib would, about the jaw's
+// midline.
+KeyPoses portrait_mirror_poses(const Portrait& p) {
+  MovingPart part;
+  part.mask = p.head.clone();
+  part.box = cv::boundingRect(p.head);
+  part.kind = "head";
+  part.detector = PartDetector::dlib;
+  part.face = p.face;
+  part.axis = (p.face.landmarks[0].x() + p.face.landmarks[16].x()) / 2;
+  return make_mirror_poses(Image{p.bgr, cv::Mat()}, matte_of(p.mask), part);
+}
+
+// The anchors of `corr` from one source.
+Anchors anchors_from(const Correspondence& corr, AnchorSource source) {
+  std::vector<Eigen::Index> rows;
+  for (Eigen::Index i = 0; i < corr.anchors.size(); ++i)
+    if (corr.source[static_cast<std::size_t>(i)] == source) rows.push_back(i);
+  Anchors out;
+  const Eigen::Index n = static_cast<Eigen::Index>(rows.size());
+  out.from.resize(n, 2);
+  out.to.resize(n, 2);
+  out.weight.resize(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    out.from.row(k) = corr.anchors.from.row(rows[static_cast<std::size_t>(k)]);
+    out.to.row(k) = corr.anchors.to.row(rows[static_cast<std::size_t>(k)]);
+    out.weight(k) = corr.anchors.weight(rows[static_cast<std::size_t>(k)]);
+  }
+  return out;
+}
+
+// Expects the landmark anchors of `corr` to be exactly landmark k of A → landmark k of B, all 68.
+void expect_landmark_pairs(const Correspondence& corr, const Face& a, const Face& b) {
+  const Anchors lm = anchors_from(corr, AnchorSource::landmark);
+  ASSERT_EQ(lm.size(), kFaceLandmarks);
+  for (int k = 0; k < kFaceLandmarks; ++k) {
+    EXPECT_LT((lm.from.row(k).transpose() - a.landmarks[k]).norm(), 1e-9) << "landmark " << k;
+    EXPECT_LT((lm.to.row(k).transpose() - b.landmarks[k]).norm(), 1e-9) << "landmark " << k;
+  }
+  EXPECT_GT(lm.weight.minCoeff(), CorrespondOptions{}.block_weight) << "stronger than blocks";
+}
+
+TEST(Correspond, LandmarkAnchorsOfATurnedFaceKeepOrientation) {
+  // A face turned to the picture's right (its features 24 px right of the jaw's midline at
+  // x = 160); in its mirror they are 24 px left of it, each landmark where its mirror label's
+  // reflection is: the layout slides 48 px left as a whole.
+  const Portrait p = draw_portrait(face_template(160, 170, 24), {320, 360});
+  const KeyPoses poses = portrait_mirror_poses(p);
+  ASSERT_TRUE(poses.face_a && poses.face_b);
+  EXPECT_NEAR(poses.part.box.x + (poses.part.box.width - 1) / 2.0, 160, 0.5) << "the jaw's axis";
+  const Correspondence corr = correspond(poses, cv::Mat(), cv::Mat());
+  EXPECT_STREQ(to_string(AnchorSource::landmark), "landmark");
+  expect_landmark_pairs(corr, *poses.face_a, *poses.face_b);
+  EXPECT_EQ(count_crossing_paths(anchors_from(corr, AnchorSource::landmark)), 0);
+  EXPECT_EQ(count_crossing_paths(corr.anchors), 0);
+  // The features slide as one layout: the nose tip (30) and the eyes' centres move 48 px left.
+  for (const int k : {30, 37, 44})
+    EXPECT_NEAR(poses.face_b->landmarks[k].x() - poses.face_a->landmarks[k].x(), -48, 1e-9);
+  // The flow on the eyes follows the landmarks, not each eye's own mirrored twin.
+  std::vector<double> dx;
+  for (Eigen::Index i = 0; i < corr.anchors.size(); ++i) {
+    if (corr.source[static_cast<std::size_t>(i)] != AnchorSource::flow) continue;
+    const Eigen::Vector2d a = corr.anchors.from.row(i).transpose();
+    for (const int eye : {36, 42})
+      if ((a - (p.face.landmarks[eye] + p.face.landmarks[eye + 3]) / 2).norm() < 12)
+        dx.push_back(corr.anchors.to(i, 0) - a.x());
+  }
+  ASSERT_GE(dx.size(), 3u);
+  for (const double d : dx) EXPECT_NEAR(d, -48, 0.2 * 60) << "within the landmark agreement";
+}
+
+TEST(Correspond, LandmarkAnchorsSurviveTheAnchorsThatCrossThem) {
+  // Two pictures of a textured character moved (+6, +4), but a face whose landmarks claim a move
+  // of (−30, +24): the flow and silhouette anchors follow the picture and cross the landmarks.
+  // paths. The weaker anchors are dropped, the 68 landmark anchors all stay.
+  test::SyntheticCharacter c = test::make_synthetic_character({260, 220});
+  cv::Mat texture(c.bgr.size(), CV_8UC3);
+  cv::randu(texture, 0, 60);
+  cv::GaussianBlur(texture, texture, cv::Size(5, 5), 0);
+  cv::add(c.bgr, texture, c.bgr, c.mask);
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 6, 0, 1, 4);
+  cv::Mat bgr_b, mask_b;
+  cv::warpAffine(c.bgr, bgr_b, shift, c.bgr.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  cv::warpAffine(c.mask, mask_b, shift, c.mask.size(), cv::INTER_NEAREST);
+  cv::Mat b = c.bgr.clone();
+  bgr_b.copyTo(b, mask_b);
+  KeyPoses poses = make_two_picture_poses(Image{c.bgr, cv::Mat()}, matte_of(c.mask),
+                                          Image{b, cv::Mat()}, matte_of(mask_b));
+  const cv::Rect box = cv::boundingRect(c.mask);
+  Face fa;
+  fa.landmarks = face_template(box.x + box.width / 2.0, box.y + box.height / 2.0, 0);
+  for (Eigen::Vector2d& q : fa.landmarks) q = (q - fa.landmarks[30]) * 0.3 + fa.landmarks[30];
+  Face fb = fa;
+  for (Eigen::Vector2d& q : fb.landmarks) q += Eigen::Vector2d(-30, 24);
+  poses.face_a = fa;
+  poses.face_b = fb;
+  const Correspondence corr = correspond(poses, cv::Mat(), cv::Mat());
+  EXPECT_GT(corr.removed_crossing, 0);
+  EXPECT_EQ(count_crossing_paths(corr.anchors), 0);
+  expect_landmark_pairs(corr, fa, fb);
+}
+
+TEST(Correspond, TwoPicturesPairLandmarksByLabelAndCheckTheFlowAgainstThem) {
+  // Two portraits, the second moved 10 px right: landmark k pairs with landmark k (not with the
+  // nearest point of the other face), and the flow inside the face, which agrees with them, stays.
+  const Portrait a = draw_portrait(face_template(150, 170, 6), {320, 360});
+  const Portrait b = draw_portrait(face_template(160, 170, 6), {320, 360});
+  KeyPoses poses = make_two_picture_poses(Image{a.bgr, cv::Mat()}, matte_of(a.mask),
+                                          Image{b.bgr, cv::Mat()}, matte_of(b.mask));
+  poses.face_a = a.face;
+  poses.face_b = b.face;
+  const Correspondence corr = correspond(poses, cv::Mat(), cv::Mat());
+  expect_landmark_pairs(corr, a.face, b.face);
+  int in_face = 0;
+  for (Eigen::Index i = 0; i < corr.anchors.size(); ++i) {
+    if (corr.source[static_cast<std::size_t>(i)] != AnchorSource::flow) continue;
+    const Eigen::Vector2d from = corr.anchors.from.row(i).transpose();
+    if ((from - a.face.landmarks[30]).norm() > 40) continue;
+    ++in_face;
+    EXPECT_NEAR(corr.anchors.to(i, 0) - from.x(), 10, 0.2 * 60);
+  }
+  EXPECT_GT(in_face, 5);
+  // A second face read 25 px off to the right (more than the agreement allows): the flow inside
+  // the face disagrees with its landmarks and is left out there.
+  Face off = b.face;
+  for (Eigen::Vector2d& q : off.landmarks) q += Eigen::Vector2d(25, 0);
+  poses.face_b = off;
+  const Correspondence checked = correspond(poses, cv::Mat(), cv::Mat());
+  for (Eigen::Index i = 0; i < checked.anchors.size(); ++i) {
+    if (checked.source[static_cast<std::size_t>(i)] != AnchorSource::flow) continue;
+    EXPECT_GT((checked.anchors.from.row(i).transpose() - a.face.landmarks[30]).norm(), 40)
+        << "a flow anchor inside the face that disagrees with the landmarks";
+  }
 }
 
 }  // namespace
