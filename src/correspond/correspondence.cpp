@@ -386,9 +386,10 @@ cv::Mat upsampled(const cv::Mat& u, int step, cv::Size size) {
 // x ↦ x + v/2^k with |∇v|/2^k ≤ ¼ is fold-free, and so is its 2^k-fold composition) is the map:
 // where the partners' moves converge (an asymmetric part whose halves trade places under the
 // mirror) it squeezes instead of folding, and exp(−v) is its inverse.
+// Samples whose weight is below exp(−reach) of the nearest one's are skipped (none by default).
 cv::Mat fitted_velocity(const std::vector<Eigen::Vector2d>& from,
                         const std::vector<Eigen::Vector2d>& to, cv::Size size, double sigma,
-                        int step) {
+                        int step, double reach = std::numeric_limits<double>::infinity()) {
   const int gw = (size.width - 1) / step + 2, gh = (size.height - 1) / step + 2;
   cv::Mat velocity(gh, gw, CV_32FC2);
   const double inv2s2 = 1.0 / (2 * sigma * sigma);
@@ -403,7 +404,9 @@ cv::Mat fitted_velocity(const std::vector<Eigen::Vector2d>& from,
       double sw = 0;
       Eigen::Vector2d sd = Eigen::Vector2d::Zero();
       for (std::size_t i = 0; i < from.size(); ++i) {
-        const double w = std::exp(-(d2[i] - nearest) * inv2s2);
+        const double exponent = (d2[i] - nearest) * inv2s2;
+        if (exponent > reach) continue;
+        const double w = std::exp(-exponent);
         sw += w;
         sd += w * (to[i] - from[i]);
       }
@@ -534,6 +537,9 @@ cv::Mat fold_free_map(const std::vector<Eigen::Vector2d>& from,
   return upsampled(exponential(fitted_velocity(from, to, size, sigma, step), step), step, size);
 }
 
+// Kernel weights below exp(−20) of the nearest sample's move no float of the fit.
+constexpr double kKernelReach = 20;
+
 // The smooth fold-free map exp(v) nearest to passing through the partners `from` → `to`: v is
 // fitted to them (fitted_velocity), then, `rounds` times, v += the fit of what exp(v) still
 // misses at the partners (each round a kernel smoothing of the residuals, so that v tends to
@@ -542,16 +548,16 @@ cv::Mat fold_free_interpolant(const std::vector<Eigen::Vector2d>& from,
                               const std::vector<Eigen::Vector2d>& to, cv::Size size, double sigma,
                               int rounds) {
   const int step = std::max(2, static_cast<int>(sigma / 4));
-  cv::Mat velocity = fitted_velocity(from, to, size, sigma, step);
+  cv::Mat velocity = fitted_velocity(from, to, size, sigma, step, kKernelReach);
   cv::Mat map = exponential(velocity, step);
-  std::vector<Eigen::Vector2d> reached(from.size());
+  std::vector<Eigen::Vector2d> residual_to(from.size());
   for (int round = 0; round < rounds; ++round) {
     for (std::size_t i = 0; i < from.size(); ++i) {
       const cv::Vec2f u = sample_field(map, static_cast<float>(from[i].x() / step),
                                        static_cast<float>(from[i].y() / step));
-      reached[i] = from[i] + to[i] - (from[i] + Eigen::Vector2d(u[0], u[1]));
+      residual_to[i] = to[i] - Eigen::Vector2d(u[0], u[1]);
     }
-    velocity += fitted_velocity(from, reached, size, sigma, step);
+    velocity += fitted_velocity(from, residual_to, size, sigma, step, kKernelReach);
     map = exponential(velocity, step);
   }
   return upsampled(map, step, size);

@@ -441,6 +441,11 @@ TEST(Correspond, LandmarkAnchorsSurviveTheAnchorsThatCrossThem) {
   EXPECT_GT(corr.removed_crossing, 0);
   EXPECT_EQ(count_crossing_paths(corr.anchors), 0);
   expect_landmark_pairs(corr, fa, fb);
+  // A landmark outside the picture (in either pose) is no anchor; the others stay.
+  poses.face_a->landmarks[0] = Eigen::Vector2d(-3, 40);
+  poses.face_b->landmarks[16] = Eigen::Vector2d(40, poses.a.bgr.rows + 2.0);
+  const Anchors lm = anchors_from(correspond(poses, cv::Mat(), cv::Mat()), AnchorSource::landmark);
+  EXPECT_EQ(lm.size(), kFaceLandmarks - 2);
 }
 
 TEST(Correspond, TwoPicturesPairLandmarksByLabelAndCheckTheFlowAgainstThem) {
