@@ -108,6 +108,7 @@ void add_io_flags(CLI::App* cmd, AnimateCli& cli) {
 
 void add_pose_flags(CLI::App* cmd, AnimateCli& cli) {
   cli.part_option = add_part_flag(cmd, cli.part, kPose);
+  add_face_model_flag(cmd, cli.options.face.model_path, kPose);
   add_key_pose_flags(cmd, cli.options.second_pose, cli.options.handles, kPose);
   add_extraction_hint_flags(cmd, cli.rect, cli.mask, kPose);
 }
@@ -327,6 +328,12 @@ void check_side_files(const AnimateCli& cli, const std::vector<Job>& jobs) {
   }
 }
 
+// The report's warnings, one line each on stderr, naming the input.
+void say_warnings(const AnimateReport& report, ProgressBar& bar) {
+  for (const std::string& w : report.warnings)
+    bar.message("charanim: warning: " + report.input_path + ": " + w);
+}
+
 // Batch: inputs animated by `cli.jobs` threads; a failure on one input is said in one line and
 // the others still run.
 class BatchRun {
@@ -364,6 +371,8 @@ class BatchRun {
       if (!entry.report) {
         const bool named = entry.error.find(entry.input) != std::string::npos;
         bar_.message("charanim: " + (named ? entry.error : entry.input + ": " + entry.error));
+      } else if (!cli_.quiet) {
+        say_warnings(*entry.report, bar_);
       }
       entries_[i] = std::move(entry);
       bar_.step(++done_);
@@ -410,6 +419,7 @@ int run_animate(AnimateCli& cli) {
   if (!batch) {
     ProgressBar progress(show);
     const AnimateReport report = run_one(cli, jobs.front(), progress);
+    if (!cli.quiet) say_warnings(report, progress);
     if (!cli.report.empty()) write_file_atomic(cli.report, to_json(report));
     return 0;
   }

@@ -53,6 +53,7 @@ CLI::App* setup_compare(CLI::App& app, CompareCli& cli) {
       ->group(kIo);
   cmd->add_flag("-q,--quiet", cli.quiet, "Print nothing on success (and no progress bar)")->group(kIo);
   add_part_flag(cmd, cli.part, kPose);
+  add_face_model_flag(cmd, cli.options.animate.face.model_path, kPose);
   add_key_pose_flags(cmd, cli.options.animate.second_pose, cli.options.animate.handles, kPose,
                      "adds the reconstruction L1 and DIS beside");
   cmd->add_option("--truth", cli.options.truth,

@@ -21,6 +21,7 @@ CLI::App* setup_inspect(CLI::App& app, InspectCli& cli) {
       ->group(kIo);
   add_max_pixels_flag(cmd, cli.options.read, kIo);
   add_part_flag(cmd, cli.part, kPose);
+  add_face_model_flag(cmd, cli.options.face.model_path, kPose);
   add_key_pose_flags(cmd, cli.options.second_pose, cli.options.handles, kPose);
   add_seed_flag(cmd, cli.options.seed, kPose);
   cmd->add_flag("-q,--quiet", cli.quiet, "Print nothing")->group(kIo);

@@ -21,9 +21,19 @@ CLI::Option* add_max_pixels_flag(CLI::App* cmd, ReadOptions& read, const std::st
 CLI::Option* add_part_flag(CLI::App* cmd, std::string& value, const std::string& group) {
   return cmd
       ->add_option("--part", value,
-                   "Moving part mirrored by key pose B: auto (a detected face's head, else the "
-                   "silhouette above a clear neck, else the whole character), whole, x,y,w,h, or "
-                   "a mask picture (white = part)")
+                   "Moving part mirrored by key pose B: auto (a detected face's head, cut at the "
+                   "jaw, else the silhouette above a clear neck, else the whole character), "
+                   "whole, x,y,w,h, or a mask picture (white = part)")
+      ->capture_default_str()
+      ->group(group);
+}
+
+CLI::Option* add_face_model_flag(CLI::App* cmd, std::string& path, const std::string& group) {
+  return cmd
+      ->add_option("--face-model", path,
+                   "dlib's 68-point face landmark model (libdlib-data's file); the head of the "
+                   "face it reads is the auto part. Missing or unreadable: OpenCV's cascades "
+                   "find the face instead, and the report says so")
       ->capture_default_str()
       ->group(group);
 }

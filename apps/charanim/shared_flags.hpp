@@ -21,6 +21,8 @@ std::string one_line(std::string s);
 CLI::Option* add_max_pixels_flag(CLI::App* cmd, ReadOptions& read, const std::string& group);
 // --part auto|whole|x,y,w,h|MASK.png (`value` is parsed later with part_from_argument).
 CLI::Option* add_part_flag(CLI::App* cmd, std::string& value, const std::string& group);
+// --face-model PATH: dlib's 68-point shape predictor.
+CLI::Option* add_face_model_flag(CLI::App* cmd, std::string& path, const std::string& group);
 // --second-pose PICTURE and --handles JSON (one excludes the other); `second_pose_extra` ends the
 // help of --second-pose (what the subcommand does with it), empty for nothing.
 CLI::Option* add_key_pose_flags(CLI::App* cmd, std::filesystem::path& second_pose,

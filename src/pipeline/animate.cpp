@@ -22,8 +22,8 @@ namespace fs = std::filesystem;
 
 std::optional<std::string> AnimateOptions::validate() const {
   return first_problem({read.validate(), memory.validate(), extract.validate(), part.validate(),
-                        correspond.validate(), fit.validate(), mls.validate(), tps.validate(),
-                        loess.validate(), schedule.validate(), writer.validate(),
+                        face.validate(), correspond.validate(), fit.validate(), mls.validate(),
+                        tps.validate(), loess.validate(), schedule.validate(), writer.validate(),
                         background.validate(), folds.validate(), inverse.validate()});
 }
 

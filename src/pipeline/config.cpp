@@ -87,6 +87,14 @@ template <class V> void fields(V& v, PartOptions& o) {
   v("neck_ratio", o.neck_ratio);
 }
 
+template <class V> void fields(V& v, FaceOptions& o) {
+  v("model_path", o.model_path);
+  v("detector_max_side", o.detector_max_side);
+  v("upsample_steps", o.upsample_steps);
+  v("upsample_max_side", o.upsample_max_side);
+  v("min_score", o.min_score);
+}
+
 template <class V> void fields(V& v, FeatureBlockOptions& o) {
   v("keep", o.keep);
   v("block_length_px", o.block_length_px);
@@ -180,6 +188,7 @@ template <class V> void fields(V& v, AnimateOptions& o) {
   v("memory", o.memory);
   v("extract", o.extract);
   v("part", o.part);
+  v("face", o.face);
   v("second_pose", o.second_pose);
   v("handles", o.handles);
   v("flow_out", o.flow_out);

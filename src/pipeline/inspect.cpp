@@ -90,6 +90,32 @@ void make_folder(const fs::path& dir) {
 
 cv::Point title_at(const Style& st) { return cv::Point(st.thick, static_cast<int>(24 * st.font)); }
 
+// The face the landmarks were read on: its box, the 68 points and the mirror axis; for a dlib
+// head the region's outline and the seam it is cut along under the jaw.
+void draw_face(cv::Mat& img, const Preparation& prep, const Style& st) {
+  const MovingPart& part = prep.poses.part;
+  if (!part.seam.empty()) {
+    std::vector<std::vector<cv::Point>> outline;
+    cv::findContours(part.mask >= 128, outline, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+    cv::drawContours(img, outline, -1, cv::Scalar(0, 255, 255), st.thin, cv::LINE_AA);
+    cv::polylines(img, part.seam, false, cv::Scalar(255, 0, 255), st.thick, cv::LINE_AA);
+  }
+  if (!prep.poses.face_a) return;
+  const Face& face = *prep.poses.face_a;
+  cv::rectangle(img, cv::Rect(face.box), cv::Scalar(255, 255, 0), st.thin);
+  for (const Eigen::Vector2d& p : face.landmarks) {
+    cv::circle(img, pt(p), st.thin + 1, cv::Scalar(0, 0, 255), cv::FILLED, cv::LINE_AA);
+  }
+  if (part.axis) {
+    const int x = static_cast<int>(std::lround(*part.axis));
+    const int top = static_cast<int>(face.box.y), bottom = static_cast<int>(face.box.br().y);
+    for (int y = top; y < bottom; y += 4 * st.thick) {
+      cv::line(img, {x, y}, {x, std::min(bottom, y + 2 * st.thick)}, cv::Scalar(255, 255, 0),
+               st.thin, cv::LINE_AA);
+    }
+  }
+}
+
 // 1: matte outline, box and moving part.
 cv::Mat matte_picture(const Preparation& prep, const Style& st) {
   cv::Mat img = prep.image.bgr.clone();
@@ -103,6 +129,7 @@ cv::Mat matte_picture(const Preparation& prep, const Style& st) {
   cv::drawContours(img, outline, -1, cv::Scalar(0, 255, 0), st.thin, cv::LINE_AA);
   cv::rectangle(img, prep.matte.box, cv::Scalar(255, 0, 0), st.thin);
   cv::rectangle(img, prep.poses.part.box, cv::Scalar(0, 200, 255), st.thin);
+  draw_face(img, prep, st);
   label(img,
         "matte: " + prep.matte.source + "; part: " + prep.poses.part.kind + " (" +
             prep.poses.part.reason + ")",

@@ -1,9 +1,12 @@
 #include "charanim/pipeline/prepare.hpp"
 
+#include <future>
+
 #include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
 #include "charanim/correspond/keypose.hpp"
+#include "charanim/face/landmarks.hpp"
 #include "charanim/io/atomic_file.hpp"
 #include "charanim/io/handles.hpp"
 #include "charanim/pipeline/handle_pose.hpp"
@@ -28,13 +31,75 @@ void report_extraction(const Matte& matte, AnimateReport& report) {
   report.box[3] = matte.box.height;
 }
 
-void report_part(const MovingPart& part, AnimateReport& report) {
+void report_part(const KeyPoses& poses, AnimateReport& report) {
+  const MovingPart& part = poses.part;
   report.part = part.kind;
+  report.part_detector = enum_name(part.detector);
   report.part_reason = part.reason;
   report.part_box[0] = part.box.x;
   report.part_box[1] = part.box.y;
   report.part_box[2] = part.box.width;
   report.part_box[3] = part.box.height;
+  if (!poses.face_a) return;
+  const Face& f = *poses.face_a;
+  FaceReport face;
+  face.detector = "dlib";
+  face.score = f.score;
+  face.box = {f.box.x, f.box.y, f.box.width, f.box.height};
+  for (const Eigen::Vector2d& p : f.landmarks) face.landmarks.push_back({p.x(), p.y()});
+  face.yaw_estimate = f.yaw_estimate;
+  report.face = std::move(face);
+}
+
+// Faces are read for `auto` parts of mirror poses and for both pictures of two-picture poses.
+bool reads_faces(const AnimateOptions& options) {
+  return options.handles.empty() &&
+         (!options.second_pose.empty() || options.part.mode == PartMode::automatic);
+}
+
+// The face model, read on a thread of its own while extraction runs (no future when no face is
+// read).
+std::shared_future<FaceModelHandle> start_face_model(const AnimateOptions& options) {
+  if (!reads_faces(options)) return {};
+  return preload_face_model(options.face.model_path);
+}
+
+// dlib's faces of a picture. A model that cannot be read is no failure: no faces, and the
+// reason in `problem`, so that the cascades take over and the report says so.
+struct FaceReading {
+  std::shared_future<FaceModelHandle> model;
+  std::string problem;  // why no model was read; empty when it was
+  bool tried = false;   // the model was asked for
+};
+
+std::vector<Face> read_faces(FaceReading& reading, const cv::Mat& bgr, const FaceOptions& options) {
+  if (!reading.model.valid()) return {};
+  reading.tried = true;
+  FaceModelHandle model;
+  try {
+    model = reading.model.get();
+  } catch (const Error& e) {
+    reading.problem = e.what();
+    return {};
+  }
+  return detect_faces(bgr, *model, options);
+}
+
+// The part's reason, and a warning, when the face model was not read or read no face.
+void note_face_reading(const FaceReading& reading, bool found, MovingPart& part,
+                       AnimateReport& report) {
+  if (!reading.tried) return;
+  if (!reading.problem.empty()) {
+    part.reason = "no face model (" + reading.problem + "); " + part.reason;
+    report.warnings.push_back("no face model (" + reading.problem +
+                              "): the head is looked for with OpenCV's cascades");
+  } else if (!found) {
+    part.reason = "dlib found no face; " + part.reason;
+  }
+}
+
+std::optional<Face> optional_face(const Face* face) {
+  return face ? std::optional<Face>(*face) : std::nullopt;
 }
 
 // Key pose B from handles: the picture deformed by them; the handles are the anchors.
@@ -46,11 +111,14 @@ void handle_poses(Preparation& prep, const AnimateOptions& options) {
 }
 
 // Key pose B from the mirror of the moving part or from a second picture, then the anchors.
+// The faces on the characters (dlib's, when the model was read) go with the poses.
 void corresponding_poses(Preparation& prep, const fs::path& output, const AnimateOptions& options,
-                         AnimateReport& report) {
+                         FaceReading& faces, AnimateReport& report) {
   cv::Mat regions_b;
   if (options.second_pose.empty()) {
-    const MovingPart part = choose_moving_part(prep.image, prep.matte, options.part);
+    const std::vector<Face> found = read_faces(faces, prep.image.bgr, options.face);
+    MovingPart part = choose_moving_part(prep.image, prep.matte, options.part, found);
+    note_face_reading(faces, !found.empty(), part, report);
     prep.poses = make_mirror_poses(prep.image, prep.matte, part);
   } else {
     ensure_not_same_file(options.second_pose, output);
@@ -58,6 +126,11 @@ void corresponding_poses(Preparation& prep, const fs::path& output, const Animat
     const Matte matte_b = extract_with_seed(second, options);
     prep.poses = make_two_picture_poses(prep.image, prep.matte, second, matte_b);
     regions_b = matte_b.regions;
+    const std::vector<Face> found_a = read_faces(faces, prep.image.bgr, options.face);
+    const std::vector<Face> found_b = read_faces(faces, second.bgr, options.face);
+    prep.poses.face_a = optional_face(face_on_character(found_a, prep.matte));
+    prep.poses.face_b = optional_face(face_on_character(found_b, matte_b));
+    if (!faces.problem.empty()) report.warnings.push_back("no face model (" + faces.problem + ")");
   }
   prep.correspondence = correspond(prep.poses, prep.matte.regions, regions_b, options.correspond);
   prep.anchors = prep.correspondence->anchors;
@@ -75,6 +148,8 @@ Preparation prepare_poses(const fs::path& input, const fs::path& output,
   check_memory_budget(input, output, prep.image.size(), options);  // before the big allocations
   report.width = prep.image.width();
   report.height = prep.image.height();
+  FaceReading faces;
+  faces.model = start_face_model(options);  // loads while the character is extracted
   {
     ProgressStage stage(progress, "extract", 0);
     prep.matte = extract_with_seed(prep.image, options);
@@ -89,9 +164,9 @@ Preparation prepare_poses(const fs::path& input, const fs::path& output,
     if (!options.handles.empty()) {
       handle_poses(prep, options);
     } else {
-      corresponding_poses(prep, output, options, report);
+      corresponding_poses(prep, output, options, faces, report);
     }
-    report_part(prep.poses.part, report);
+    report_part(prep.poses, report);
   }
   report.anchors = static_cast<int>(prep.anchors.size());
   report.timings_ms.correspond = lap.lap_ms();

@@ -24,6 +24,15 @@ nlohmann::json folds_json(const FoldReport& f) {
           {"worst_jacobian_after", f.worst_jacobian_after}};
 }
 
+nlohmann::json face_json(const std::optional<FaceReport>& f) {
+  if (!f) return nullptr;
+  return {{"detector", f->detector},
+          {"score", f->score},
+          {"box", {f->box[0], f->box[1], f->box[2], f->box[3]}},
+          {"landmarks", f->landmarks},
+          {"yaw_estimate", f->yaw_estimate}};
+}
+
 nlohmann::json report_json(const AnimateReport& r) {
   nlohmann::json j;
   j["version"] = r.version;
@@ -32,9 +41,12 @@ nlohmann::json report_json(const AnimateReport& r) {
                      {"box", {r.box[0], r.box[1], r.box[2], r.box[3]}}};
   j["anchors"] = r.anchors;
   j["part"] = {{"kind", r.part},
+               {"detector", r.part_detector},
                {"reason", r.part_reason},
                {"box", {r.part_box[0], r.part_box[1], r.part_box[2], r.part_box[3]}},
                {"removed_crossing_anchors", r.removed_crossing_anchors}};
+  j["face"] = face_json(r.face);
+  j["warnings"] = r.warnings;
   j["timings_ms"] = {{"extract", r.timings_ms.extract},   {"correspond", r.timings_ms.correspond},
                      {"fit", r.timings_ms.fit},           {"detail", optional_number(r.timings_ms.detail)},
                      {"render", r.timings_ms.render},     {"encode", r.timings_ms.encode},

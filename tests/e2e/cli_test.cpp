@@ -75,6 +75,35 @@ TEST(Inspect, MakesAMissingOutputFolderAndWritesEveryPicture) {
   EXPECT_EQ(std::count(clash.err.begin(), clash.err.end(), '\n'), 1) << clash.err;
 }
 
+TEST(Cli, WithoutTheFaceModelTheCascadesLookAndTheReportSaysSo) {
+  test::ScratchDir dir;
+  const test::SyntheticCharacter c = test::make_synthetic_character();
+  ASSERT_TRUE(cv::imwrite((dir / "in.png").string(), c.bgr));
+  const std::string missing = (dir / "no-such-model.dat").string();
+  const std::vector<std::string> args = {"animate",      (dir / "in.png").string(),
+                                         "-o",           (dir / "a.gif").string(),
+                                         "--frames",     "4",
+                                         "--face-model", missing,
+                                         "--report",     (dir / "a.json").string()};
+  const auto r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::count_lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("warning"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(missing), std::string::npos) << r.err;
+  const nlohmann::json report = nlohmann::json::parse(slurp(dir / "a.json"));
+  const std::string detector = report["part"]["detector"];
+  EXPECT_TRUE(detector == "cascade" || detector == "silhouette" || detector == "none") << detector;
+  EXPECT_NE(report["part"]["reason"].get<std::string>().find("no face model"), std::string::npos)
+      << report["part"]["reason"];
+  EXPECT_TRUE(report["face"].is_null());
+  EXPECT_EQ(report["warnings"].size(), 1u);
+  std::vector<std::string> quiet = args;
+  quiet.push_back("-q");
+  const auto q = run_cli(quiet);
+  ASSERT_EQ(q.exit_code, 0) << q.err;
+  EXPECT_TRUE(q.err.empty()) << q.err;
+}
+
 TEST(Cli, UnknownOptionAndBadValueExit2WithOneLine) {
   test::ScratchDir dir;
   const auto unknown = run_cli({"animate", "in.png", "-o", (dir / "o.gif").string(), "--bogus"});

@@ -30,6 +30,7 @@ struct AnimateOptions {
   MemoryOptions memory;                 // peak-memory budget, checked once the picture is read
   ExtractOptions extract;               // character extraction
   PartOptions part;                     // the moving part of mirror key poses
+  FaceOptions face;                     // dlib's faces and landmarks (auto part, two pictures)
   std::filesystem::path second_pose;    // a second picture of the character; empty = mirror
   std::filesystem::path handles;        // handles JSON for a handle-driven key pose; empty = none
   CorrespondOptions correspond;         // anchors

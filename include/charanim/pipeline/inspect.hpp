@@ -11,8 +11,10 @@
 
 namespace charanim {
 
-// Writes into `dir` (made when it does not exist): 1-matte.png, 2-regions.png, 3-blocks.png,
-// 4-matches.png, 5-anchors.png, 6-poses.png. Returns the paths written.
+// Writes into `dir` (made when it does not exist): 1-matte.png (the matte and the part; when
+// landmarks were read also the face box, the 68 points, the mirror axis, the head's outline and
+// its seam), 2-regions.png, 3-blocks.png, 4-matches.png, 5-anchors.png, 6-poses.png. Returns the
+// paths written.
 std::vector<std::filesystem::path> inspect_file(const std::filesystem::path& input,
                                                 const std::filesystem::path& dir,
                                                 const AnimateOptions& options, Progress& progress);

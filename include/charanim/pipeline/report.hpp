@@ -2,6 +2,7 @@
 // The `--report` JSON (README, "The report"). A figure the pipeline cannot compute yet is
 // absent from the struct's optional and written as null, never invented.
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -31,6 +32,14 @@ struct FoldReport {  // fold prevention of one field
   double worst_jacobian_before = 1, worst_jacobian_after = 1;
 };
 
+struct FaceReport {             // the face the landmarks were read on (key pose A's)
+  std::string detector;         // "dlib"
+  double score = 0;             // the detector's confidence
+  std::array<double, 4> box{};  // x, y, width, height in pixels
+  std::vector<std::array<double, 2>> landmarks;  // the 68 points [x, y], dlib's labels
+  double yaw_estimate = 0;  // the nose tip's offset from the jaw's midline / jaw width
+};
+
 struct AnimateReport {
   std::string version;
   std::string input_path;
@@ -40,7 +49,10 @@ struct AnimateReport {
   int box[4] = {0, 0, 0, 0};      // character box x, y, w, h
   int anchors = 0;
   std::string part;               // the moving part: "head", "whole", "rect", "mask"
+  std::string part_detector;      // how `auto` found the head: dlib, cascade, silhouette, none
   std::string part_reason;        // why
+  std::optional<FaceReport> face;     // absent when no face's landmarks were read
+  std::vector<std::string> warnings;  // said on stderr too (a face model that cannot be read)
   int part_box[4] = {0, 0, 0, 0};
   int removed_crossing_anchors = 0;
   struct Timings {

@@ -1,2 +1,2 @@
-target_sources(charanim_tests PRIVATE correspondence_test.cpp)
+target_sources(charanim_tests PRIVATE correspondence_test.cpp moving_part_test.cpp)
 target_sources(charanim_tests PRIVATE tchebichef_test.cpp feature_blocks_test.cpp block_matching_test.cpp)
