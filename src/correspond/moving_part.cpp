@@ -169,6 +169,9 @@ std::vector<cv::Point> face_polygon(const Face& face) {
 
 // The lower envelope of the jaw line 0–16 in columns first … last: the largest y where the
 // polyline crosses the column, continued level beyond the jaw's leftmost and rightmost columns.
+// Outward of jaw point 3 (13 on the other side) it is no higher than that point: the ears reach
+// down to about the base of the nose (the facial thirds) and those points lie just below it, so
+// both ears are above the cut.
 std::vector<int> jaw_envelope(const FaceLandmarks& lm, int first, int last) {
   std::vector<double> low(static_cast<std::size_t>(last - first + 1), -1e30);
   double min_x = lm[0].x(), max_x = lm[0].x();
@@ -189,10 +192,15 @@ std::vector<int> jaw_envelope(const FaceLandmarks& lm, int first, int last) {
   const int left = std::clamp(static_cast<int>(std::ceil(min_x)), first, last);
   const int right = std::clamp(static_cast<int>(std::floor(max_x)), first, last);
   std::vector<int> envelope(low.size());
+  const bool frontal_order = lm[0].x() <= lm[16].x();  // label 0 on the picture's left
+  const Eigen::Vector2d& left_ear = lm[frontal_order ? 3 : 13];
+  const Eigen::Vector2d& right_ear = lm[frontal_order ? 13 : 3];
   for (int x = first; x <= last; ++x) {
     const int from = std::clamp(x, left, right);
     double y = low[static_cast<std::size_t>(from - first)];
     if (y < -1e29) y = std::max(lm[0].y(), lm[16].y());  // a jaw narrower than one column
+    if (x <= left_ear.x()) y = std::max(y, left_ear.y());
+    if (x >= right_ear.x()) y = std::max(y, right_ear.y());
     envelope[static_cast<std::size_t>(x - first)] = static_cast<int>(std::lround(y));
   }
   return envelope;
