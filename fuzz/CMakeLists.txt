@@ -17,6 +17,6 @@ endforeach()
 add_executable(charanim_fuzz_seeds seeds_main.cpp ${PROJECT_SOURCE_DIR}/tests/support/bad_inputs.cpp)
 target_include_directories(charanim_fuzz_seeds PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_link_libraries(charanim_fuzz_seeds PRIVATE charanim::charanim opencv_imgcodecs GIF::GIF
-                      PNG::PNG JPEG::JPEG ZLIB::ZLIB)
+                      PNG::PNG JPEG::JPEG ZLIB::ZLIB charanim_heif)
 charanim_sanitizer_defaults(charanim_fuzz_seeds)
 set_target_properties(charanim_fuzz_seeds PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/fuzz)

@@ -11,6 +11,7 @@ packages=(
   libeigen3-dev libceres-dev
   libcli11-dev nlohmann-json3-dev
   libgif-dev libimagequant-dev libwebp-dev libpng-dev libjpeg-dev zlib1g-dev
+  liblcms2-dev libheif-dev libheif-examples libtiff-dev  # ICC → sRGB, HEIC / AVIF input; heif-enc and libtiff for the tests
   libavcodec-dev libavformat-dev libavutil-dev libswscale-dev ffmpeg
   libdlib-dev libdlib-data  # faces: HOG detector and the 68-point shape predictor
   libgtest-dev libgmock-dev libbenchmark-dev

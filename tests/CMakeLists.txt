@@ -37,7 +37,7 @@ add_subdirectory(e2e)
 target_include_directories(charanim_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(charanim_tests PRIVATE charanim::charanim GTest::gtest GTest::gtest_main
                       nlohmann_json::nlohmann_json
-                      opencv_imgcodecs GIF::GIF PNG::PNG JPEG::JPEG ZLIB::ZLIB)
+                      opencv_imgcodecs GIF::GIF PNG::PNG JPEG::JPEG ZLIB::ZLIB charanim_heif)
 target_compile_definitions(charanim_tests PRIVATE
   CHARANIM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   CHARANIM_EXAMPLE_PICTURE="${PROJECT_BINARY_DIR}/example/cartoon.png"

@@ -24,6 +24,9 @@
 #include "charanim/core/error.hpp"
 #include "charanim/core/options.hpp"
 #include "charanim/io/atomic_file.hpp"
+#include "colour_profile.hpp"
+#include "picture_metadata.hpp"
+#include "readers.hpp"
 
 namespace charanim {
 namespace fs = std::filesystem;
@@ -189,7 +192,7 @@ struct PngReader {
 // Decodes to 8-bit grey, grey + alpha, BGR or BGRA (palette expanded, tRNS → alpha, 16 → 8 bits
 // by v/257 rounded, as OpenCV's decoder followed by to_8bit() did).
 cv::Mat decode_png(std::span<const std::uint8_t> bytes, const std::string& what,
-                   std::int64_t max_pixels) {
+                   std::int64_t max_pixels, std::string& icc) {
   // Everything the error path touches lives on the heap or is set before setjmp (C11 7.13.2.1).
   const auto reader = std::make_unique<PngReader>();
   const auto errors = std::make_unique<PngErrors>();
@@ -213,6 +216,13 @@ cv::Mat decode_png(std::span<const std::uint8_t> bytes, const std::string& what,
   int depth = 0, colour = 0;
   png_get_IHDR(png, info, &width, &height, &depth, &colour, nullptr, nullptr, nullptr);
   if (std::int64_t{width} * height > max_pixels) png_error(png, "over the pixel limit");
+  png_charp profile_name = nullptr;
+  int compression = 0;
+  png_bytep profile = nullptr;
+  png_uint_32 profile_length = 0;
+  if (png_get_iCCP(png, info, &profile_name, &compression, &profile, &profile_length) && profile) {
+    icc.assign(reinterpret_cast<const char*>(profile), profile_length);
+  }
   if (colour == PNG_COLOR_TYPE_PALETTE) png_set_palette_to_rgb(png);
   if (colour == PNG_COLOR_TYPE_GRAY && depth < 8) png_set_expand_gray_1_2_4_to_8(png);
   if (png_get_valid(png, info, PNG_INFO_tRNS)) png_set_tRNS_to_alpha(png);
@@ -386,6 +396,87 @@ cv::Mat to_8bit(const cv::Mat& m) {
   return out;
 }
 
+// Grey, grey + alpha, BGR or BGRA (8-bit) as an Image.
+Image split_channels(const cv::Mat& m, const std::string& what) {
+  Image image;
+  switch (m.channels()) {
+    case 1:
+      cv::cvtColor(m, image.bgr, cv::COLOR_GRAY2BGR);
+      break;
+    case 2: {  // grey + alpha
+      cv::Mat planes[2];
+      cv::split(m, planes);
+      cv::cvtColor(planes[0], image.bgr, cv::COLOR_GRAY2BGR);
+      image.alpha = planes[1];
+      break;
+    }
+    case 3:
+      image.bgr = m.clone();
+      break;
+    case 4: {
+      cv::cvtColor(m, image.bgr, cv::COLOR_BGRA2BGR);
+      cv::extractChannel(m, image.alpha, 3);
+      break;
+    }
+    default:
+      throw Error(ErrorCode::input, what + std::to_string(m.channels()) + " channels per pixel");
+  }
+  return image;
+}
+
+// A TIFF with an orientation other than 1, its Orientation value set to 1 in a copy: OpenCV's
+// TIFF decoder applies the flips of some orientations itself, the turns of none; the pixels are
+// turned here for every format alike.
+std::vector<std::uint8_t> tiff_as_stored(std::span<const std::uint8_t> b,
+                                         std::size_t value_offset) {
+  std::vector<std::uint8_t> copy(b.begin(), b.end());
+  const bool little = copy[0] == 'I';
+  copy[value_offset] = little ? 1 : 0;
+  copy[value_offset + 1] = little ? 0 : 1;
+  return copy;
+}
+
+struct Decoded {
+  cv::Mat pixels;                    // as decoded: 8 or 16 bits, 1–4 channels, as stored
+  detail::PictureMetadata metadata;  // orientation still to apply, profile still to convert
+};
+
+// The pixels and what the file says about them, each format through its decoder.
+Decoded decode_pixels(std::span<const std::uint8_t> bytes, const ImageHeader& header,
+                      const std::string& what, std::int64_t max_pixels) {
+  Decoded d;
+  if (header.format == "heif" || header.format == "avif") {
+    detail::HeifPicture heif = detail::decode_heif(bytes, what, max_pixels);
+    d.pixels = std::move(heif.pixels);
+    d.metadata.icc = std::move(heif.icc);
+    return d;
+  }
+  d.metadata = detail::read_metadata(bytes, header.format, what);
+  if (header.format == "png") {
+    if (std::optional<std::string> problem = png_structure_problem(bytes)) {
+      throw Error(ErrorCode::input, what + *problem);
+    }
+    d.pixels = decode_png(bytes, what, max_pixels, d.metadata.icc);
+  } else if (header.format == "jpeg") {
+    if (!jpeg_has_end_marker(bytes))
+      throw Error(ErrorCode::input, what + "the JPEG data is truncated");
+    d.pixels = decode_jpeg(bytes, what, max_pixels);
+  } else if (header.format == "gif") {
+    d.pixels = detail::decode_gif(bytes, what, max_pixels);
+  } else {
+    if (bytes.size() > static_cast<std::size_t>(INT32_MAX)) {
+      throw Error(ErrorCode::input, what + "the file is over 2 GiB");
+    }
+    if (header.format == "tiff" && d.metadata.orientation != 1) {
+      d.pixels =
+          decode_with_opencv(tiff_as_stored(bytes, d.metadata.tiff_orientation_offset), what);
+    } else {
+      d.pixels = decode_with_opencv(bytes, what);
+    }
+  }
+  return d;
+}
+
 }  // namespace
 
 std::optional<ImageHeader> probe_header(std::span<const std::uint8_t> b) {
@@ -395,6 +486,7 @@ std::optional<ImageHeader> probe_header(std::span<const std::uint8_t> b) {
                        static_cast<int>(std::min<std::uint32_t>(be32(&b[20]), INT32_MAX))};
   }
   if (starts_with(b, {0xFF, 0xD8})) return probe_jpeg(b);
+  if (detail::looks_like_heif(b)) return detail::probe_heif(b);
   if (starts_with(b, {'B', 'M'}) && b.size() >= 26) {
     const std::uint32_t dib = le32(&b[14]);
     if (dib == 12) return ImageHeader{"bmp", static_cast<int>(le16(&b[18])),
@@ -435,6 +527,9 @@ Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name,
   // pixel limit before a decoder allocates anything (and OpenCV's other decoders — OpenEXR,
   // Radiance HDR, JPEG 2000, … — are not exposed to arbitrary files).
   const std::optional<ImageHeader> header = probe_header(bytes);
+  if (!header && detail::looks_like_heif(bytes)) {
+    (void)detail::decode_heif(bytes, what, options.max_pixels);  // throws libheif's reason
+  }
   if (!header) {
     if (starts_with(bytes, {0x89, 'P', 'N', 'G'})) throw Error(ErrorCode::input, what + "the PNG data is truncated");
     if (starts_with(bytes, {0xFF, 0xD8})) {
@@ -449,8 +544,9 @@ Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name,
         throw Error(ErrorCode::input, what + "the " + format + " header is truncated or corrupt");
       }
     }
-    throw Error(ErrorCode::input,
-                what + "not a picture in a format charanim reads (PNG, JPEG, BMP, TIFF, WebP, PNM)");
+    throw Error(ErrorCode::input, what +
+                                      "not a picture in a format charanim reads (PNG, JPEG, BMP, "
+                                      "TIFF, WebP, PNM, GIF, HEIC, AVIF)");
   }
   const std::int64_t pixels = std::int64_t{header->width} * header->height;
   if (header->width <= 0 || header->height <= 0) {
@@ -462,52 +558,20 @@ Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name,
                     " pixels (" + megapixels(pixels) + ") is over the limit of " +
                     megapixels(options.max_pixels) + " (--max-pixels)");
   }
-  if (header->format == "gif") {
-    throw Error(ErrorCode::input, what + "GIF input is not supported; convert it to PNG");
-  }
-
-  cv::Mat decoded;
-  if (header->format == "png") {
-    if (std::optional<std::string> problem = png_structure_problem(bytes)) {
-      throw Error(ErrorCode::input, what + *problem);
-    }
-    decoded = decode_png(bytes, what, options.max_pixels);
-  } else if (header->format == "jpeg") {
-    if (!jpeg_has_end_marker(bytes)) throw Error(ErrorCode::input, what + "the JPEG data is truncated");
-    decoded = decode_jpeg(bytes, what, options.max_pixels);
-  } else {
-    if (bytes.size() > static_cast<std::size_t>(INT32_MAX)) {
-      throw Error(ErrorCode::input, what + "the file is over 2 GiB");
-    }
-    decoded = decode_with_opencv(bytes, what);
-  }
-  if (decoded.empty()) {
+  Decoded decoded = decode_pixels(bytes, *header, what, options.max_pixels);
+  if (decoded.pixels.empty()) {
     throw Error(ErrorCode::input, what + "the " + header->format + " data is truncated or corrupt");
   }
-  if (std::int64_t{decoded.cols} * decoded.rows > options.max_pixels) {
+  if (std::int64_t{decoded.pixels.cols} * decoded.pixels.rows > options.max_pixels) {
     throw Error(ErrorCode::input, what + "over the limit of " + megapixels(options.max_pixels) +
                                       " (--max-pixels)");
   }
-
-  cv::Mat m = to_8bit(decoded);
-  Image image;
-  switch (m.channels()) {
-    case 1: cv::cvtColor(m, image.bgr, cv::COLOR_GRAY2BGR); break;
-    case 2: {  // grey + alpha
-      cv::Mat planes[2];
-      cv::split(m, planes);
-      cv::cvtColor(planes[0], image.bgr, cv::COLOR_GRAY2BGR);
-      image.alpha = planes[1];
-      break;
-    }
-    case 3: image.bgr = m.clone(); break;
-    case 4: {
-      cv::cvtColor(m, image.bgr, cv::COLOR_BGRA2BGR);
-      cv::extractChannel(m, image.alpha, 3);
-      break;
-    }
-    default:
-      throw Error(ErrorCode::input, what + std::to_string(m.channels()) + " channels per pixel");
+  Image image = split_channels(to_8bit(decoded.pixels), what);
+  detail::convert_to_srgb(image.bgr, decoded.metadata.icc, what);
+  if (decoded.metadata.orientation != 1) {
+    image.bgr = detail::apply_orientation(image.bgr, decoded.metadata.orientation);
+    if (image.has_alpha())
+      image.alpha = detail::apply_orientation(image.alpha, decoded.metadata.orientation);
   }
   return image;
 }

@@ -2,6 +2,7 @@
 
 #include <gif_lib.h>
 #include <jpeglib.h>
+#include <libheif/heif.h>
 #include <png.h>
 #include <zlib.h>
 
@@ -275,6 +276,90 @@ std::string encode_jpeg_cmyk(const cv::Mat& bgr) {
   return out;
 }
 
+std::string encode_heif(const cv::Mat& image, bool avif, int orientation, int quality) {
+  const bool alpha = image.channels() == 4;
+  cv::Mat rgb;
+  cv::cvtColor(image, rgb, alpha ? cv::COLOR_BGRA2RGBA : cv::COLOR_BGR2RGB);
+  heif_context* context = heif_context_alloc();
+  heif_image* picture = nullptr;
+  heif_encoder* encoder = nullptr;
+  heif_encoding_options* options = heif_encoding_options_alloc();
+  std::string out;
+  const auto check = [&](heif_error e) {
+    if (e.code == heif_error_Ok) return;
+    if (encoder) heif_encoder_release(encoder);
+    if (picture) heif_image_release(picture);
+    heif_encoding_options_free(options);
+    heif_context_free(context);
+    throw std::runtime_error(std::string("libheif: ") + e.message);
+  };
+  check(heif_image_create(rgb.cols, rgb.rows, heif_colorspace_RGB,
+                          alpha ? heif_chroma_interleaved_RGBA : heif_chroma_interleaved_RGB,
+                          &picture));
+  check(heif_image_add_plane(picture, heif_channel_interleaved, rgb.cols, rgb.rows, 8));
+  int stride = 0;
+  std::uint8_t* plane = heif_image_get_plane(picture, heif_channel_interleaved, &stride);
+  for (int y = 0; y < rgb.rows; ++y)
+    std::memcpy(plane + static_cast<std::ptrdiff_t>(y) * stride, rgb.ptr(y),
+                rgb.cols * rgb.elemSize());
+  check(heif_context_get_encoder_for_format(
+      context, avif ? heif_compression_AV1 : heif_compression_HEVC, &encoder));
+  check(heif_encoder_set_lossy_quality(encoder, quality));
+  options->image_orientation = static_cast<heif_orientation>(orientation);
+  check(heif_context_encode_image(context, picture, encoder, options, nullptr));
+  heif_writer writer{1, [](heif_context*, const void* data, std::size_t size, void* user) {
+                       static_cast<std::string*>(user)->append(static_cast<const char*>(data),
+                                                               size);
+                       return heif_error{heif_error_Ok, heif_suberror_Unspecified, ""};
+                     }};
+  check(heif_context_write(context, &writer, &out));
+  heif_encoder_release(encoder);
+  heif_image_release(picture);
+  heif_encoding_options_free(options);
+  heif_context_free(context);
+  return out;
+}
+
+std::string exif_orientation_block(int orientation) {
+  std::string tiff("II*\0\x08\0\0\0", 8);
+  const std::uint8_t entry[] = {1,
+                                0,  // one entry
+                                0x12,
+                                0x01,
+                                3,
+                                0,
+                                1,
+                                0,
+                                0,
+                                0,  // 274, SHORT, count 1
+                                static_cast<std::uint8_t>(orientation),
+                                static_cast<std::uint8_t>(orientation >> 8),
+                                0,
+                                0,
+                                0,
+                                0,
+                                0,
+                                0};  // no next directory
+  tiff.append(reinterpret_cast<const char*>(entry), sizeof entry);
+  return std::string("Exif\0\0", 6) + tiff;
+}
+
+std::string jpeg_with_segment(const std::string& jpeg, int marker, const std::string& payload) {
+  std::size_t at = 2;
+  if (jpeg.size() > 6 && static_cast<std::uint8_t>(jpeg[3]) == 0xE0) {  // after JFIF's APP0
+    at += 2 + ((static_cast<std::uint8_t>(jpeg[4]) << 8) | static_cast<std::uint8_t>(jpeg[5]));
+  }
+  std::string segment = {'\xFF', static_cast<char>(marker), 0, 0};
+  put_be16(segment, 2, static_cast<std::uint32_t>(payload.size() + 2));
+  return jpeg.substr(0, at) + segment + payload + jpeg.substr(at);
+}
+
+std::string png_with_chunk(const std::string& png, const std::string& type,
+                           const std::string& data) {
+  const std::size_t after_ihdr = 8 + 12 + 13;
+  return png.substr(0, after_ihdr) + png_chunk(type, data) + png.substr(after_ihdr);
+}
+
 std::string encode_gif(const std::vector<cv::Mat>& frames) {
   std::string out;
   int error = 0;
@@ -313,6 +398,44 @@ std::string encode_gif(const std::vector<cv::Mat>& frames) {
   if (EGifCloseFile(gif, &error) != GIF_OK || !ok) throw std::runtime_error("GIF encoding failed");
   return out;
 }
+
+namespace {
+
+// Every ISO BMFF 'ispe' box (an image's width and height) set to claim 100000x100000.
+std::string heif_bomb(std::string heif) {
+  for (std::size_t p = heif.find("ispe"); p != std::string::npos && p + 16 <= heif.size();
+       p = heif.find("ispe", p + 4)) {
+    put_be32(heif, p + 8, 100000);
+    put_be32(heif, p + 12, 100000);
+  }
+  return heif;
+}
+
+// What phones and old clip art give: HEIC, AVIF, EXIF orientation, ICC profiles.
+template <typename Add>
+void add_phone_pictures(const Add& add, const cv::Mat& good) {
+  const std::string heic = encode_heif(good, false), avif = encode_heif(good, true);
+  add("heic.heic", heic, "a HEIC (HEVC) picture");
+  add("avif.avif", avif, "an AVIF (AV1) picture");
+  add("heic_truncated.heic", heic.substr(0, heic.size() / 2), "the first half of a HEIC");
+  add("avif_truncated.avif", avif.substr(0, avif.size() / 2), "the first half of an AVIF");
+  add("heic_bomb.heic", heif_bomb(heic), "a HEIC whose ispe claims 100000x100000");
+  add("avif_bomb.avif", heif_bomb(avif), "an AVIF whose ispe claims 100000x100000");
+  cv::Mat sideways;
+  cv::rotate(good, sideways, cv::ROTATE_90_COUNTERCLOCKWISE);
+  add("jpeg_orientation_6.jpg",
+      jpeg_with_segment(encode_jpeg(sideways), 0xE1, exif_orientation_block(6)),
+      "a JPEG stored sideways with EXIF orientation 6");
+  add("jpeg_orientation_9.jpg",
+      jpeg_with_segment(encode_jpeg(good), 0xE1, exif_orientation_block(9)),
+      "a JPEG with EXIF orientation 9 (not one of 1-8)");
+  add("jpeg_icc_corrupt.jpg",
+      jpeg_with_segment(encode_jpeg(good), 0xE2,
+                        std::string("ICC_PROFILE\0\x01\x01", 14) + random_bytes(600, 6)),
+      "a JPEG whose ICC profile is 600 random bytes");
+}
+
+}  // namespace
 
 std::vector<CorpusFile> bad_pictures() {
   using K = CorpusKind;
@@ -425,6 +548,8 @@ std::vector<CorpusFile> bad_pictures() {
     cv::flip(good, flipped, 1);
     add("animated.gif", encode_gif({good, flipped}), "an animated GIF, 2 frames");
   }
+  add("single_frame.gif", encode_gif({good}), "a GIF of one frame (6x6x6 palette)");
+  add_phone_pictures(add, good);
   add("transparent.png", encode_png(cv::Mat(kSmallSize, CV_8UC4, cv::Scalar(40, 40, 200, 0))),
       "RGBA, every pixel fully transparent");
   add("uniform.png", encode_png(cv::Mat(kSmallSize, CV_8UC3, cv::Scalar(9, 99, 199))), "one flat colour");

@@ -29,7 +29,9 @@ struct CorpusFile {
 
 // Broken and unusual pictures: empty, random bytes, text named .png / .jpg, truncated PNG and
 // JPEG, a PNG with a bad CRC, PNG and JPEG headers claiming huge sizes (decompression bombs),
-// 1×1, 1×5000 and 5000×1, 16-bit, grey, grey + alpha, palette, CMYK JPEG, an animated GIF, fully
+// 1×1, 1×5000 and 5000×1, 16-bit, grey, grey + alpha, palette, CMYK JPEG, an animated GIF and a
+// single-frame one, HEIC and AVIF (good, truncated, and headers claiming huge sizes), a JPEG with
+// EXIF orientation 6 and one with 9 (not an orientation), a JPEG with a corrupt ICC profile, fully
 // transparent RGBA, uniform, all character (no background), and a picture fit to animate
 // ("good.png", kSmallSize) with a second pose of a different size ("second_pose_wrong_size.png").
 std::vector<CorpusFile> bad_pictures();
@@ -54,6 +56,17 @@ std::string encode_png_palette(const cv::Mat& bgr);           // 8-bit palette (
 std::string encode_png_grey_alpha(const cv::Mat& grey, const cv::Mat& alpha);
 std::string encode_jpeg_cmyk(const cv::Mat& bgr);             // Adobe (inverted) CMYK
 std::string encode_gif(const std::vector<cv::Mat>& bgr_frames);  // animated, 6×6×6 palette
+// HEIC (HEVC) or AVIF (AV1) through libheif, from BGR or BGRA (alpha kept), with irot / imir boxes
+// for an EXIF-style `orientation` (1–8): the stored pixels are `image`, shown turned.
+std::string encode_heif(const cv::Mat& image, bool avif, int orientation = 1, int quality = 90);
+
+// Metadata put into encoded files: an EXIF block ("Exif\0\0" and a little-endian TIFF structure
+// whose first directory holds Orientation), a JPEG with a marker segment added after SOI (and
+// APP0), a PNG with a chunk added after IHDR.
+std::string exif_orientation_block(int orientation);
+std::string jpeg_with_segment(const std::string& jpeg, int marker, const std::string& payload);
+std::string png_with_chunk(const std::string& png, const std::string& type,
+                           const std::string& data);
 
 // Writes `files` into `folder` (created if needed).
 void write_corpus(const std::filesystem::path& folder, const std::vector<CorpusFile>& files);
