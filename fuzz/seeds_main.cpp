@@ -1,6 +1,7 @@
 // Writes the fuzzers' seed corpora from the bad-input corpus (tests/support/bad_inputs.hpp):
 //   charanim_fuzz_seeds OUTDIR   →  OUTDIR/image/, OUTDIR/json/, OUTDIR/animate/
-// image: every picture of the corpus plus small pictures in every format and layout;
+// image: every picture of the corpus plus small pictures in every format and layout (HEIC and
+// AVIF with alpha and a turn, an EXIF-turned JPEG);
 // json: every handles and config file (the 17 MiB ones left out) plus a full saved config;
 // animate: small pictures, each behind a few 4-byte option prefixes (animate_fuzzer.cpp).
 
@@ -50,7 +51,13 @@ std::vector<CorpusFile> small_pictures(cv::Size size) {
           {"small_" + s + ".tiff", CorpusKind::picture, encode(bgr, ".tiff"), ""},
           {"small_" + s + ".webp", CorpusKind::picture, encode(bgra, ".webp"), ""},
           {"small_" + s + ".ppm", CorpusKind::picture, encode(bgr, ".ppm"), ""},
-          {"small_" + s + ".pgm", CorpusKind::picture, encode(grey, ".pgm"), ""}};
+          {"small_" + s + ".pgm", CorpusKind::picture, encode(grey, ".pgm"), ""},
+          {"small_" + s + ".gif", CorpusKind::picture, encode_gif({bgr}), ""},
+          {"small_" + s + ".heic", CorpusKind::picture, encode_heif(bgr, false), ""},
+          {"small_" + s + "_alpha_turned.heic", CorpusKind::picture, encode_heif(bgra, false, 6), ""},
+          {"small_" + s + "_alpha.avif", CorpusKind::picture, encode_heif(bgra, true), ""},
+          {"small_" + s + "_turned.jpg", CorpusKind::picture,
+           jpeg_with_segment(encode_jpeg(bgr), 0xE1, exif_orientation_block(8)), ""}};
 }
 
 }  // namespace

@@ -567,6 +567,7 @@ Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name,
                                       " (--max-pixels)");
   }
   Image image = split_channels(to_8bit(decoded.pixels), what);
+  image.orientation = decoded.metadata.orientation;
   detail::convert_to_srgb(image.bgr, decoded.metadata.icc, what);
   if (decoded.metadata.orientation != 1) {
     image.bgr = detail::apply_orientation(image.bgr, decoded.metadata.orientation);

@@ -162,6 +162,7 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
   report.input_path = input.string();
   Stopwatch total;
   const Preparation prep = prepare_poses(input, output, options, progress, report);
+  report.orientation = prep.image.orientation;
   const DisplacementFields fields = make_fields(prep, options, options.warp, progress, report);
   if (!options.flow_out.empty()) {
     ensure_not_same_file(input, options.flow_out);

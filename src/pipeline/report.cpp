@@ -28,6 +28,7 @@ nlohmann::json report_json(const AnimateReport& r) {
   nlohmann::json j;
   j["version"] = r.version;
   j["input"] = {{"path", r.input_path}, {"width", r.width}, {"height", r.height}};
+  j["input"]["orientation"] = r.orientation;
   j["extraction"] = {{"source", r.extraction_source},
                      {"box", {r.box[0], r.box[1], r.box[2], r.box[3]}}};
   j["anchors"] = r.anchors;

@@ -18,6 +18,7 @@ namespace charanim {
 struct Image {
   cv::Mat bgr;    // CV_8UC3
   cv::Mat alpha;  // CV_8UC1 or empty
+  int orientation = 1;  // the file's EXIF orientation (1–8), already applied to bgr and alpha
 
   bool has_alpha() const { return !alpha.empty(); }
   cv::Size size() const { return bgr.size(); }

@@ -1,10 +1,14 @@
 #pragma once
-// Reading pictures. PNG, JPEG (incl. CMYK), BMP, TIFF, WebP and PNM at 8 or 16 bits, grey,
-// grey + alpha, palette, BGR or BGRA, are normalised to an Image (8-bit BGR + optional alpha).
-// Other formats are refused, so that every picture's pixel count is checked against a limit from
-// its header before anything is decoded (a decompression bomb is refused cheaply). PNG and JPEG
-// go through libpng and libjpeg directly so that damage is an Error, never output on stderr;
-// corrupt JPEG data is refused rather than decoded into grey blocks.
+// Reading pictures. PNG, JPEG (incl. CMYK), BMP, TIFF, WebP, PNM, single-frame GIF and HEIC /
+// HEIF / AVIF at 8 or 16 bits (HEIF's higher depths reduced to 8), grey, grey + alpha, palette,
+// BGR or BGRA, are normalised to an Image (8-bit BGR + optional alpha) as a viewer shows them:
+// turned upright by their EXIF orientation (HEIF: irot / imir) and converted from their embedded
+// ICC profile to sRGB (none: sRGB assumed). Other formats are refused, so that every picture's
+// pixel count is checked against a limit from its header before anything is decoded (a
+// decompression bomb is refused cheaply). PNG and JPEG go through libpng and libjpeg directly so
+// that damage is an Error, never output on stderr; corrupt JPEG data is refused rather than
+// decoded into grey blocks. An animated GIF, an orientation outside 1–8 and a profile Little CMS
+// cannot read are refused too.
 
 #include <cstdint>
 #include <filesystem>
@@ -24,8 +28,8 @@ struct ReadOptions {
 
 // What a file's header says, without decoding the pixels.
 struct ImageHeader {
-  std::string format;  // "png", "jpeg", "bmp", "gif", "webp", "tiff", "pnm"
-  int width = 0;
+  std::string format;  // "png", "jpeg", "bmp", "gif", "webp", "tiff", "pnm", "heif", "avif"
+  int width = 0;       // as stored (before the EXIF orientation; HEIF: after irot)
   int height = 0;
 };
 

@@ -36,6 +36,7 @@ struct AnimateReport {
   std::string input_path;
   int width = 0;
   int height = 0;
+  int orientation = 1;  // the input's EXIF orientation, applied on reading (width, height: upright)
   std::string extraction_source;  // how the matte was made
   int box[4] = {0, 0, 0, 0};      // character box x, y, w, h
   int anchors = 0;

@@ -172,6 +172,7 @@ TEST(Orientation, AnimateOfAnOrientedJpegEqualsAnimateOfTheUprightOne) {
   const nlohmann::json report = nlohmann::json::parse(test::slurp(dir / "six.json"));
   EXPECT_EQ(report["input"]["width"], 144);
   EXPECT_EQ(report["input"]["height"], 160);
+  EXPECT_EQ(report["input"]["orientation"], 6);
 }
 
 TEST(Orientation, PngExifTurnsPixelsAndAlpha) {
