@@ -108,7 +108,10 @@ cv::Mat decode_gif(std::span<const std::uint8_t> bytes, const std::string& what,
   cv::Mat picture;
   int transparent = NO_TRANSPARENT_COLOR;
   for (GifRecordType record = UNDEFINED_RECORD_TYPE; record != TERMINATE_RECORD_TYPE;) {
-    if (DGifGetRecordType(gif.get(), &record) != GIF_OK) gif_failed(what, gif->Error);
+    if (DGifGetRecordType(gif.get(), &record) != GIF_OK) {
+      if (!picture.empty()) break;  // no trailer after the frame: viewers show it, so does this
+      gif_failed(what, gif->Error);
+    }
     if (record == EXTENSION_RECORD_TYPE) read_extension(gif.get(), transparent, what);
     if (record != IMAGE_DESC_RECORD_TYPE) continue;
     if (!picture.empty()) {

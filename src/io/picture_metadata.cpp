@@ -41,7 +41,7 @@ std::map<std::uint32_t, TiffEntry> first_directory(Bytes b,
   const std::size_t count = u16(ifd);
   for (std::size_t i = 0; i < count; ++i) {
     const std::size_t e = ifd + 2 + 12 * i;
-    if (e > b.size() - 12) break;
+    if (e + 12 > b.size()) break;
     const std::uint32_t tag = u16(e);
     if (std::find(tags.begin(), tags.end(), tag) == tags.end()) continue;
     TiffEntry entry{u16(e + 2), u32(e + 4), 0, e + 8};

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdio>
 
+#include <gif_lib.h>
 #include <jpeglib.h>
 #include <lcms2.h>
 #include <tiffio.h>
@@ -462,6 +463,57 @@ TEST(Gif, SingleFrameReadsAndAnimates) {
                                            (dir / "out.gif").string(), "--frames", "4", "-q"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::exists(dir / "out.gif"));
+}
+
+int append_to_string(GifFileType* gif, const GifByteType* data, int n) {
+  static_cast<std::string*>(gif->UserData)->append(reinterpret_cast<const char*>(data), static_cast<std::size_t>(n));
+  return n;
+}
+
+// A 12×10 screen holding one interlaced 6×8 frame at (3, 1) whose colour index 1 is transparent,
+// and no trailer (many GIF writers stop after the last frame).
+std::string gif_frame_on_screen() {
+  std::string out;
+  int error = 0;
+  GifFileType* gif = EGifOpen(&out, append_to_string, &error);
+  ColorMapObject* map = GifMakeMapObject(4, nullptr);
+  map->Colors[0] = {200, 10, 10};
+  map->Colors[1] = {0, 255, 0};
+  map->Colors[2] = {10, 10, 200};
+  map->Colors[3] = {250, 250, 250};
+  EGifSetGifVersion(gif, true);
+  EGifPutScreenDesc(gif, 12, 10, 2, 0, map);
+  GraphicsControlBlock gcb{};
+  gcb.TransparentColor = 1;
+  GifByteType ext[4];
+  EGifGCBToExtension(&gcb, ext);
+  EGifPutExtension(gif, GRAPHICS_EXT_FUNC_CODE, 4, ext);
+  EGifPutImageDesc(gif, 3, 1, 6, 8, true, nullptr);
+  static constexpr int kOrder[8] = {0, 4, 2, 6, 1, 3, 5, 7};  // rows of an interlaced 8-row frame
+  for (int y : kOrder) {
+    GifPixelType line[6];
+    for (int x = 0; x < 6; ++x) line[x] = static_cast<GifPixelType>((x + y) % 4);
+    EGifPutLine(gif, line, 6);
+  }
+  EGifCloseFile(gif, &error);
+  GifFreeMapObject(map);
+  return out.substr(0, out.size() - 1);  // the trailer ';' dropped
+}
+
+TEST(Gif, FrameOnTheScreenWithTransparencyAndInterlace) {
+  const Image read = decode(gif_frame_on_screen());
+  ASSERT_EQ(read.size(), cv::Size(12, 10));
+  ASSERT_TRUE(read.has_alpha());
+  const cv::Vec3b colours[4] = {{10, 10, 200}, {0, 255, 0}, {200, 10, 10}, {250, 250, 250}};  // BGR
+  for (int y = 0; y < 10; ++y) {
+    for (int x = 0; x < 12; ++x) {
+      const bool inside = x >= 3 && x < 9 && y >= 1 && y < 9;
+      const int index = inside ? (x - 3 + y - 1) % 4 : -1;
+      SCOPED_TRACE(cv::format("(%d, %d)", x, y));
+      EXPECT_EQ(read.alpha.at<uchar>(y, x), inside && index != 1 ? 255 : 0);
+      if (inside && index != 1) EXPECT_EQ(read.bgr.at<cv::Vec3b>(y, x), colours[index]);
+    }
+  }
 }
 
 TEST(Gif, AnimatedGifIsRefusedWithItsReason) {
