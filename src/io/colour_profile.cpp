@@ -2,6 +2,7 @@
 
 #include <lcms2.h>
 
+#include <cstring>
 #include <memory>
 #include <type_traits>
 
@@ -38,6 +39,14 @@ using Transform = std::unique_ptr<void, TransformDeleter>;
 // The sRGB tone curve as an ICC parametric curve of type 4 (IEC 61966-2-1).
 constexpr cmsFloat64Number kSrgbCurve[5] = {2.4, 1.0 / 1.055, 0.055 / 1.055, 1.0 / 12.92, 0.04045};
 
+// Cameras and phones mostly embed sRGB itself ("sRGB IEC61966-2.1", "sRGB built-in"); converting
+// sRGB to sRGB would only round the pixels differently.
+bool is_srgb(cmsHPROFILE profile) {
+  char description[64] = "";
+  cmsGetProfileInfoASCII(profile, cmsInfoDescription, "en", "US", description, sizeof description);
+  return std::strncmp(description, "sRGB", 4) == 0;
+}
+
 }  // namespace
 
 void convert_to_srgb(cv::Mat& bgr, std::string_view icc, const std::string& what) {
@@ -57,6 +66,7 @@ void convert_to_srgb(cv::Mat& bgr, std::string_view icc, const std::string& what
   if (!source) throw corrupt();
   const cmsColorSpaceSignature space = cmsGetColorSpace(source.get());
   if (space != cmsSigRgbData && space != cmsSigGrayData) return;
+  if (space == cmsSigRgbData && is_srgb(source.get())) return;  // already sRGB: pixels kept as they are
   const Profile srgb(cmsCreate_sRGBProfileTHR(context.get()));
   const bool grey = space == cmsSigGrayData;
   const Transform transform(cmsCreateTransformTHR(context.get(), source.get(),

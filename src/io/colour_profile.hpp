@@ -13,8 +13,9 @@ namespace charanim::detail {
 
 // Converts `bgr` (CV_8UC3, in place) from the colour space of the ICC profile `icc` to sRGB.
 // An RGB profile converts the colours, a grey one the (equal) channels as grey; a profile of
-// another colour space (CMYK, Lab) is not the pixels' and is left aside. Throws Error(input) with
-// `what` before the message when the profile cannot be read.
+// another colour space (CMYK, Lab) is not the pixels' and is left aside, and one that names itself
+// sRGB leaves the pixels as they are. Throws Error(input) with `what` before the message when the
+// profile cannot be read.
 void convert_to_srgb(cv::Mat& bgr, std::string_view icc, const std::string& what);
 
 // An ICC profile of an RGB space given by its primaries and white point (CIE xy) with the sRGB

@@ -340,6 +340,14 @@ TEST(ColourProfile, DisplayP3AndAdobeRgbReadAsLittleCmsConvertsThem) {
   }
 }
 
+TEST(ColourProfile, AnSrgbProfileLeavesThePixelsAsTheyAre) {
+  cv::Mat bgr, mask;
+  test::draw_character(test::kSmallSize, bgr, mask);
+  const LcmsProfile srgb{cmsCreate_sRGBProfile()};
+  const Image read = decode(test::png_with_chunk(test::encode_png(bgr), "iCCP", iccp_chunk(profile_bytes(srgb.handle))));
+  EXPECT_EQ(max_difference(read.bgr, bgr), 0);
+}
+
 TEST(ColourProfile, CorruptProfileIsAnInputError) {
   const std::string jpeg =
       test::jpeg_with_segment(test::encode_jpeg(cv::Mat(16, 16, CV_8UC3, cv::Scalar(9, 99, 199))),
