@@ -529,6 +529,7 @@ Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name,
   const std::optional<ImageHeader> header = probe_header(bytes);
   if (!header && detail::looks_like_heif(bytes)) {
     (void)detail::decode_heif(bytes, what, options.max_pixels);  // throws libheif's reason
+    throw Error(ErrorCode::input, what + "the HEIF header is truncated or corrupt");
   }
   if (!header) {
     if (starts_with(bytes, {0x89, 'P', 'N', 'G'})) throw Error(ErrorCode::input, what + "the PNG data is truncated");
