@@ -276,7 +276,7 @@ std::string encode_jpeg_cmyk(const cv::Mat& bgr) {
   return out;
 }
 
-std::string encode_heif(const cv::Mat& image, bool avif, int orientation, int quality) {
+std::string encode_heif(const cv::Mat& image, bool avif, int orientation, int quality, int primaries) {
   const bool alpha = image.channels() == 4;
   cv::Mat rgb;
   cv::cvtColor(image, rgb, alpha ? cv::COLOR_BGRA2RGBA : cv::COLOR_BGR2RGB);
@@ -306,7 +306,20 @@ std::string encode_heif(const cv::Mat& image, bool avif, int orientation, int qu
       context, avif ? heif_compression_AV1 : heif_compression_HEVC, &encoder));
   check(heif_encoder_set_lossy_quality(encoder, quality));
   options->image_orientation = static_cast<heif_orientation>(orientation);
-  check(heif_context_encode_image(context, picture, encoder, options, nullptr));
+  heif_color_profile_nclx* nclx = primaries ? heif_nclx_color_profile_alloc() : nullptr;
+  if (nclx) {
+    nclx->color_primaries = static_cast<heif_color_primaries>(primaries);
+    nclx->transfer_characteristics = heif_transfer_characteristic_IEC_61966_2_1;
+    nclx->matrix_coefficients = heif_matrix_coefficients_ITU_R_BT_601_6;
+    nclx->full_range_flag = 1;
+    check(heif_image_set_nclx_color_profile(picture, nclx));
+    options->output_nclx_profile = nclx;
+    options->macOS_compatibility_workaround_no_nclx_profile = 0;
+  }
+  const heif_error encoded = heif_context_encode_image(context, picture, encoder, options, nullptr);
+  options->output_nclx_profile = nullptr;
+  if (nclx) heif_nclx_color_profile_free(nclx);
+  check(encoded);
   heif_writer writer{1, [](heif_context*, const void* data, std::size_t size, void* user) {
                        static_cast<std::string*>(user)->append(static_cast<const char*>(data),
                                                                size);

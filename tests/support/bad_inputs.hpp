@@ -57,8 +57,10 @@ std::string encode_png_grey_alpha(const cv::Mat& grey, const cv::Mat& alpha);
 std::string encode_jpeg_cmyk(const cv::Mat& bgr);             // Adobe (inverted) CMYK
 std::string encode_gif(const std::vector<cv::Mat>& bgr_frames);  // animated, 6×6×6 palette
 // HEIC (HEVC) or AVIF (AV1) through libheif, from BGR or BGRA (alpha kept), with irot / imir boxes
-// for an EXIF-style `orientation` (1–8): the stored pixels are `image`, shown turned.
-std::string encode_heif(const cv::Mat& image, bool avif, int orientation = 1, int quality = 90);
+// for an EXIF-style `orientation` (1–8): the stored pixels are `image`, shown turned. With
+// `primaries` (H.273 ColourPrimaries, e.g. 12 for Display P3) an nclx colour box says so.
+std::string encode_heif(const cv::Mat& image, bool avif, int orientation = 1, int quality = 90,
+                        int primaries = 0);
 
 // Metadata put into encoded files: an EXIF block ("Exif\0\0" and a little-endian TIFF structure
 // whose first directory holds Orientation), a JPEG with a marker segment added after SOI (and

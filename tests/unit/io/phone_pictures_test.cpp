@@ -419,6 +419,20 @@ TEST(Heif, AlphaPassesThrough) {
   }
 }
 
+TEST(Heif, NclxDisplayP3PrimariesAreConvertedToSrgb) {
+  CHARANIM_REQUIRE_SHARED_DATA(data);
+  const cv::Mat picture = portrait(data, "portraits/opencv_baboon.jpg", {128, 128});
+  // The same pixels coded twice, once tagged BT.709 (sRGB's primaries), once SMPTE EG 432 (P3).
+  const Image srgb = decode(test::encode_heif(picture, false, 1, 90, 1));
+  const Image p3 = decode(test::encode_heif(picture, false, 1, 90, 12));
+  const LcmsProfile profile{make_profile(true)};
+  const double mean = mean_difference(p3.bgr, lcms_to_srgb(srgb.bgr, profile.handle));
+  std::printf("HEIC tagged nclx P3: mean |read - lcms2| %.3f levels (as sRGB: %.2f)\n", mean,
+              mean_difference(p3.bgr, srgb.bgr));
+  EXPECT_LE(mean, 2.0);
+  EXPECT_GT(mean_difference(p3.bgr, srgb.bgr), 2.0);
+}
+
 TEST(Heif, OrientedHeicReadsUpright) {
   CHARANIM_REQUIRE_SHARED_DATA(data);
   const cv::Mat upright = portrait(data, "portraits/mls_toy.jpg", {144, 160});
