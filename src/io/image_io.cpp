@@ -479,7 +479,10 @@ Decoded decode_pixels(std::span<const std::uint8_t> bytes, const ImageHeader& he
 
 }  // namespace
 
-std::optional<ImageHeader> probe_header(std::span<const std::uint8_t> b) {
+namespace {
+
+// The header's size as the pixels are stored (HEIF: after irot).
+std::optional<ImageHeader> probe_as_stored(std::span<const std::uint8_t> b) {
   if (starts_with(b, {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A})) {
     if (b.size() < 24) return std::nullopt;
     return ImageHeader{"png", static_cast<int>(std::min<std::uint32_t>(be32(&b[16]), INT32_MAX)),
@@ -515,6 +518,20 @@ std::optional<ImageHeader> probe_header(std::span<const std::uint8_t> b) {
     return probe_pnm(b);
   }
   return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<ImageHeader> probe_header(std::span<const std::uint8_t> b) {
+  std::optional<ImageHeader> header = probe_as_stored(b);
+  if (!header) return header;
+  try {
+    header->orientation = detail::read_metadata(b, header->format, "").orientation;
+  } catch (const Error&) {
+    return header;  // an orientation outside 1–8: the real read says so
+  }
+  if (header->orientation >= 5) std::swap(header->width, header->height);  // a quarter turn
+  return header;
 }
 
 Image decode_image(std::span<const std::uint8_t> bytes, const std::string& name,

@@ -29,8 +29,9 @@ struct ReadOptions {
 // What a file's header says, without decoding the pixels.
 struct ImageHeader {
   std::string format;  // "png", "jpeg", "bmp", "gif", "webp", "tiff", "pnm", "heif", "avif"
-  int width = 0;       // as stored (before the EXIF orientation; HEIF: after irot)
+  int width = 0;        // upright: after the EXIF orientation (HEIF: irot)
   int height = 0;
+  int orientation = 1;  // the EXIF orientation found (1 when none or not one of 1–8)
 };
 
 // Reads the header of an in-memory file. nullopt when the bytes are not a format this function

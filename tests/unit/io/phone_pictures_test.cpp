@@ -1,6 +1,6 @@
 // Pictures as phones and old clip art give them: EXIF orientation (JPEG, PNG eXIf, TIFF, WebP),
 // embedded ICC profiles (Display P3, Adobe RGB), HEIC / AVIF, single-frame and animated GIF. The
-// files are made here from a shared portrait; the expected pixels come from the upright picture
+// files are made here from real portraits; the expected pixels come from the upright picture
 // encoded with the same settings, from Little CMS's own transform, or from the source picture.
 
 #include <cstddef>
@@ -105,7 +105,7 @@ std::string encode_jpeg_444(const cv::Mat& bgr) {
   return out;
 }
 
-// A small portrait (the toy, about 140 pixels wide) whose every 8×8 JPEG block is one colour: a
+// A small portrait (144×160) whose every 8×8 JPEG block is one colour: a
 // block holds only its DC coefficient then, which no turn of the block changes, so that JPEGs of
 // the picture stored in any orientation decode to exactly the same upright pixels.
 cv::Mat blocky_portrait(const fs::path& data) {
@@ -135,6 +135,12 @@ TEST(Orientation, JpegOrientations368ReadAsTheUprightFile) {
     const Image read = decode(jpeg);
     ASSERT_EQ(read.size(), reference.size());
     EXPECT_EQ(max_difference(read.bgr, reference.bgr), 0);
+    EXPECT_EQ(read.orientation, orientation);
+    const std::optional<ImageHeader> header =
+        probe_header(std::span(reinterpret_cast<const std::uint8_t*>(jpeg.data()), jpeg.size()));
+    ASSERT_TRUE(header);
+    EXPECT_EQ(cv::Size(header->width, header->height), reference.size());  // upright, from the header
+    EXPECT_EQ(header->orientation, orientation);
   }
 }
 
