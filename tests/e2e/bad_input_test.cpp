@@ -157,7 +157,11 @@ TEST_F(BadInputs, PicturesGiveTheirExitCodeInOneLine) {
       {"grey.png", 0},           {"grey_alpha.png", 0},   {"palette.png", 0},
       {"cmyk.jpg", 0},           {"animated.gif", 3},     {"transparent.png", 4},
       {"uniform.png", 4},        {"all_character.png", 0}, {"opaque_rgba.png", 0},
-      {"second_pose_wrong_size.png", 0}};
+      {"second_pose_wrong_size.png", 0},
+      {"single_frame.gif", 0},   {"heic.heic", 0},        {"avif.avif", 0},
+      {"heic_truncated.heic", 3}, {"avif_truncated.avif", 3}, {"heic_bomb.heic", 3},
+      {"avif_bomb.avif", 3},     {"jpeg_orientation_6.jpg", 0}, {"jpeg_orientation_9.jpg", 3},
+      {"jpeg_icc_corrupt.jpg", 3}};
   for (const test::CorpusFile& f : test::bad_pictures()) {
     ASSERT_TRUE(expected.count(f.name)) << "no expected exit code for corpus entry " << f.name;
     const int code = expected.at(f.name);
