@@ -82,7 +82,7 @@ void add_config_flags(CLI::App* cmd, AnimateCli& cli) {
 
 void add_io_flags(CLI::App* cmd, AnimateCli& cli) {
   cmd->add_option("INPUT", cli.inputs,
-                  "Picture(s) with a character (PNG, JPEG, BMP, TIFF, WebP); several inputs "
+                  "Picture(s) with a character (PNG, JPEG, WebP, TIFF, BMP, GIF, HEIC, AVIF); several inputs "
                   "need -o OUTDIR/")
       ->required()
       ->group(kIo);

@@ -35,7 +35,7 @@ CLI::App* setup_compare(CLI::App& app, CompareCli& cli) {
       "  charanim compare a.png --second-pose b.png --truth a_to_b.flow.png -o sheet.png");
   const char* kIo = "Input and output";
   const char* kPose = "Key pose B";
-  cmd->add_option("INPUT", cli.input, "Picture with a character (PNG, JPEG, BMP, TIFF, WebP)")
+  cmd->add_option("INPUT", cli.input, "Picture with a character (PNG, JPEG, WebP, TIFF, BMP, GIF, HEIC, AVIF)")
       ->required()
       ->group(kIo);
   cmd->add_option("-o,--output", cli.output, "Sheet to write (PNG): one labelled middle frame per deformer")

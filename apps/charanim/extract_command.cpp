@@ -11,7 +11,9 @@
 #include "charanim/core/error.hpp"
 #include "charanim/extract/overlay.hpp"
 #include "charanim/io/atomic_file.hpp"
+#include "charanim/core/options.hpp"
 #include "charanim/pipeline/config.hpp"
+#include "charanim/pipeline/face_reader.hpp"
 #include "charanim/version.hpp"
 #include "shared_flags.hpp"
 
@@ -26,7 +28,7 @@ CLI::App* setup_extract(CLI::App& app, ExtractCli& cli) {
       "  charanim extract photo.jpg -o matte.png --rect 40,20,200,300 --report extract.json\n"
       "  charanim extract photo.jpg -o matte.png --config run.json   # its \"extract\" options");
   cmd->add_option("--config", cli.config,
-                  "Read the extraction options (the \"extract\" section) from this JSON file, as "
+                  "Read the extraction options (the \"extract\" and \"face\" sections) from this JSON file, as "
                   "written by 'animate --save-config'; the file's other sections are checked and "
                   "not used")
       ->check(CLI::ExistingFile)
@@ -34,17 +36,20 @@ CLI::App* setup_extract(CLI::App& app, ExtractCli& cli) {
         try {
           AnimateOptions all;
           all.extract = cli.options;
+          all.face = cli.face;
           load_config_file(path, all);
-          if (std::optional<std::string> problem = all.extract.validate()) {
+          if (std::optional<std::string> problem =
+                  first_problem({all.extract.validate(), all.face.validate()})) {
             throw Error(ErrorCode::usage, "'" + path + "': " + *problem);
           }
           cli.options = all.extract;
+          cli.face = all.face;
         } catch (const Error& e) {
           throw CLI::ValidationError(e.what());  // exit 2 with one line; CLI11 adds "--config: "
         }
       })
       ->group("Input and output");
-  cmd->add_option("INPUT", cli.input, "Picture with a character (PNG, JPEG, BMP, TIFF, WebP)")
+  cmd->add_option("INPUT", cli.input, "Picture with a character (PNG, JPEG, WebP, TIFF, BMP, GIF, HEIC, AVIF)")
       ->required()
       ->group("Input and output");
   cmd->add_option("-o,--output", cli.output, "Matte to write (PNG, 8-bit grey)")
@@ -56,6 +61,7 @@ CLI::App* setup_extract(CLI::App& app, ExtractCli& cli) {
   cmd->add_option("--report", cli.report, "Write a JSON report (box, regions, timings) to this file")
       ->group("Input and output");
   add_extraction_hint_flags(cmd, cli.rect, cli.mask, "Hints");
+  add_face_model_flag(cmd, cli.face.model_path, "Hints");
   add_max_pixels_flag(cmd, cli.read, "Input and output");
   cmd->add_flag("-q,--quiet", cli.quiet, "Print nothing on success")->group("Input and output");
   return cmd;
@@ -67,6 +73,55 @@ cv::Mat read_hint_mask(const std::string& path, const ReadOptions& read) {
   cv::cvtColor(m.bgr, grey, cv::COLOR_BGR2GRAY);
   return grey;
 }
+
+namespace {
+
+// The faces the extraction was given: their boxes (best first), and why none were read.
+nlohmann::json faces_json(FaceReader& faces, const Image& image) {
+  nlohmann::json boxes = nlohmann::json::array();
+  if (faces.tried())
+    for (const Face& f : faces.faces(image.bgr))
+      boxes.push_back({f.box.x, f.box.y, f.box.width, f.box.height});
+  return {{"read", faces.tried()},
+          {"boxes", boxes},
+          {"problem", faces.problem().empty() ? nlohmann::json(nullptr) : nlohmann::json(faces.problem())}};
+}
+
+nlohmann::json extract_report(const ExtractCli& cli, const Image& image, const Matte& matte,
+                              FaceReader& faces, double read_ms) {
+  const ExtractSummary& s = matte.summary;
+  auto rect = [](const cv::Rect& r) { return nlohmann::json::array({r.x, r.y, r.width, r.height}); };
+  // box_score is -inf when GrabCut kept too little to score: null in JSON.
+  nlohmann::json candidates = nlohmann::json::array();
+  for (const BoxCandidate& c : s.candidates)
+    candidates.push_back(
+        {{"kind", c.kind},
+         {"box", rect(c.box)},
+         {"score", std::isfinite(c.score) ? nlohmann::json(c.score) : nlohmann::json(nullptr)}});
+  nlohmann::json j = {
+      {"version", kVersion},
+      {"input", {{"path", cli.input}, {"width", image.width()}, {"height", image.height()}}},
+      {"source", matte.source},
+      {"box", rect(matte.box)},
+      {"working_box", rect(s.working_box)},
+      {"box_from", s.box_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.box_from)},
+      {"box_candidates", s.box_candidates},
+      {"candidates", candidates},
+      {"area", cv::countNonZero(matte.alpha >= 128)},
+      {"phases", s.phases},
+      {"regions", s.regions},
+      {"character_regions", s.character_regions},
+      {"timings_ms",
+       {{"read", read_ms},
+        {"regions", s.regions_ms},
+        {"grabcut", s.grabcut_ms},
+        {"refine", s.refine_ms},
+        {"extract", s.total_ms}}},
+      {"faces", faces_json(faces, image)}};
+  return j;
+}
+
+}  // namespace
 
 int run_extract(ExtractCli& cli) {
   ensure_not_same_file(cli.input, cli.output);
@@ -87,57 +142,29 @@ int run_extract(ExtractCli& cli) {
   if (!cli.report.empty()) report_file.emplace(cli.report);
   const auto t0 = std::chrono::steady_clock::now();
   const Image image = read_image(cli.input, cli.read);
+  FaceReader faces(cli.face);  // a face found in the picture guides the extraction
+  if (!image.has_alpha() || is_constant(image.alpha, 255)) faces.start();
   if (!cli.mask.empty()) cli.options.hint_mask = read_hint_mask(cli.mask, cli.read);
   const double read_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const Matte matte = [&] {
     try {
-      return extract_character(image, cli.options, [&] {
-        std::vector<cv::Rect2d> boxes;
-        for (const Face& f : detect_faces(image.bgr, FaceOptions{})) boxes.push_back(f.box);
-        return boxes;
-      });
+      return extract_character(image, cli.options, faces.boxes_of(image.bgr));
     } catch (const Error& e) {
       throw Error(e.code(), cli.input + ": " + e.what());  // name the file in the one line
     }
   }();
   write_png(matte_file, matte.alpha);
   if (overlay_file) write_png(*overlay_file, extraction_overlay(image, matte));
-  const ExtractSummary& s = matte.summary;
-  if (!cli.report.empty()) {
-    auto rect = [](const cv::Rect& r) { return nlohmann::json::array({r.x, r.y, r.width, r.height}); };
-    // box_score is -inf when GrabCut kept too little to score: null in JSON.
-    nlohmann::json candidates = nlohmann::json::array();
-    for (const BoxCandidate& c : s.candidates)
-      candidates.push_back(
-          {{"kind", c.kind},
-           {"box", rect(c.box)},
-           {"score", std::isfinite(c.score) ? nlohmann::json(c.score) : nlohmann::json(nullptr)}});
-    nlohmann::json j = {
-        {"version", kVersion},
-        {"input", {{"path", cli.input}, {"width", image.width()}, {"height", image.height()}}},
-        {"source", matte.source},
-        {"box", rect(matte.box)},
-        {"working_box", rect(s.working_box)},
-        {"box_from", s.box_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.box_from)},
-        {"box_candidates", s.box_candidates},
-        {"candidates", candidates},
-        {"area", cv::countNonZero(matte.alpha >= 128)},
-        {"phases", s.phases},
-        {"regions", s.regions},
-        {"character_regions", s.character_regions},
-        {"timings_ms",
-         {{"read", read_ms},
-          {"regions", s.regions_ms},
-          {"grabcut", s.grabcut_ms},
-          {"refine", s.refine_ms},
-          {"extract", s.total_ms}}}};
-    report_file->write(j.dump(2) + "\n");
-  }
+  if (report_file) report_file->write(extract_report(cli, image, matte, faces, read_ms).dump(2) + "\n");
   matte_file.commit();
   if (overlay_file) overlay_file->commit();
   if (report_file) report_file->commit();
+  if (!cli.quiet && !faces.problem().empty())
+    std::cerr << "charanim: warning: " << cli.input << ": no face model (" << faces.problem()
+              << "): the extraction goes without a face\n";
   if (!cli.quiet) {
+    const ExtractSummary& s = matte.summary;
     std::cout << cli.output << ": " << matte.source << ", box " << matte.box.x << "," << matte.box.y
               << "," << matte.box.width << "," << matte.box.height << ", " << s.character_regions
               << " of " << s.regions << " regions, " << static_cast<int>(s.total_ms + 0.5) << " ms\n";

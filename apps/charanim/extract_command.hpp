@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include "charanim/extract/extract.hpp"
+#include "charanim/face/landmarks.hpp"
 #include "charanim/io/image_io.hpp"
 
 namespace charanim::cli {
@@ -21,6 +22,7 @@ struct ExtractCli {
   bool quiet = false;
   ReadOptions read;
   ExtractOptions options;
+  FaceOptions face;  // dlib's faces guide the extraction (--face-model)
 };
 
 // Registers the subcommand and its flags on `app`; values land in `cli`.

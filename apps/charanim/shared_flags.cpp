@@ -31,9 +31,9 @@ CLI::Option* add_part_flag(CLI::App* cmd, std::string& value, const std::string&
 CLI::Option* add_face_model_flag(CLI::App* cmd, std::string& path, const std::string& group) {
   return cmd
       ->add_option("--face-model", path,
-                   "dlib's 68-point face landmark model (libdlib-data's file); the head of the "
-                   "face it reads is the auto part. Missing or unreadable: OpenCV's cascades "
-                   "find the face instead, and the report says so")
+                   "dlib's 68-point face landmark model (libdlib-data's file), or none: a face it "
+                   "reads guides the extraction and its head is the auto part. none, missing or "
+                   "unreadable: OpenCV's cascades find the face instead (the report says which)")
       ->capture_default_str()
       ->group(group);
 }
@@ -48,8 +48,9 @@ CLI::Option* add_key_pose_flags(CLI::App* cmd, std::filesystem::path& second_pos
                           (second_pose_extra.empty() ? std::string() : "; " + second_pose_extra))
           ->group(group);
   cmd->add_option("--handles", handles,
-                  "Handles JSON [{\"from\":[x,y],\"to\":[x,y]}, …] in the picture's pixels: key "
-                  "pose B is the picture deformed by them")
+                  "Handles JSON [{\"from\":[x,y],\"to\":[x,y]}, …] in the picture's pixels (or "
+                  "{\"landmark\":K,\"to\":[x,y]}: face landmark K, 0-67): key pose B is the "
+                  "picture deformed by them")
       ->excludes(second)
       ->group(group);
   return second;

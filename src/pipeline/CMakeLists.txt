@@ -1,2 +1,2 @@
-target_sources(charanim PRIVATE animate.cpp compare.cpp config.cpp fields.cpp handle_pose.cpp inspect.cpp memory_budget.cpp prepare.cpp report.cpp
+target_sources(charanim PRIVATE animate.cpp compare.cpp config.cpp face_reader.cpp fields.cpp handle_pose.cpp inspect.cpp memory_budget.cpp prepare.cpp report.cpp
                schedule.cpp)

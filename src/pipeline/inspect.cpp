@@ -16,13 +16,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const cv::Scalar kSourceColour[] = {
+// One colour per AnchorSource, in its order.
+const cv::Scalar kSourceColour[kAnchorSources] = {
     {255, 160, 0},    // silhouette: blue
     {0, 0, 255},      // block: red
     {0, 200, 0},      // flow: green
     {160, 160, 160},  // ring: grey
     {255, 255, 255},  // still: white
     {255, 0, 255},    // handle: magenta
+    {0, 255, 255},    // landmark: yellow
 };
 
 struct Style {
@@ -196,7 +198,7 @@ cv::Mat anchors_picture(const Preparation& prep, const Correspondence* corr, con
   cv::Mat img = dimmed(prep.image.bgr);
   const Anchors& an = prep.anchors;
   for (Eigen::Index i = 0; i < an.size(); ++i) {
-    const int s = corr ? static_cast<int>(corr->source[static_cast<std::size_t>(i)]) : 5;
+    const int s = static_cast<int>(corr ? corr->source[static_cast<std::size_t>(i)] : AnchorSource::handle);
     const cv::Point p0 = pt(an.from.row(i).transpose()), p1 = pt(an.to.row(i).transpose());
     if (p0 == p1) {
       cv::circle(img, p0, st.thin, kSourceColour[s], cv::FILLED, cv::LINE_AA);
@@ -205,7 +207,7 @@ cv::Mat anchors_picture(const Preparation& prep, const Correspondence* corr, con
     }
   }
   int y = static_cast<int>(24 * st.font);
-  for (int s = 0; s < 6; ++s) {
+  for (int s = 0; s < kAnchorSources; ++s) {
     label(img, to_string(static_cast<AnchorSource>(s)), cv::Point(st.thick, y), st,
           kSourceColour[s]);
     y += static_cast<int>(28 * st.font);

@@ -9,6 +9,7 @@
 #include "charanim/face/landmarks.hpp"
 #include "charanim/io/atomic_file.hpp"
 #include "charanim/io/handles.hpp"
+#include "charanim/pipeline/face_reader.hpp"
 #include "charanim/pipeline/handle_pose.hpp"
 #include "stopwatch.hpp"
 
@@ -17,10 +18,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-Matte extract_with_seed(const Image& image, const AnimateOptions& options) {
+Matte extract_with_seed(const Image& image, const AnimateOptions& options, FaceReader& faces) {
   ExtractOptions extract = options.extract;
   extract.seed = options.seed;
-  return extract_character(image, extract);
+  return extract_character(image, extract, faces.boxes_of(image.bgr));
 }
 
 void report_extraction(const Matte& matte, AnimateReport& report) {
@@ -51,47 +52,24 @@ void report_part(const KeyPoses& poses, AnimateReport& report) {
   report.face = std::move(face);
 }
 
-// Faces are read for `auto` parts of mirror poses and for both pictures of two-picture poses.
-bool reads_faces(const AnimateOptions& options) {
-  return options.handles.empty() &&
-         (!options.second_pose.empty() || options.part.mode == PartMode::automatic);
+// Faces are read for `auto` parts of mirror poses, for both pictures of two-picture poses, for
+// handles (they may name landmarks) and wherever the extraction runs GrabCut (a face guides it).
+bool poses_read_faces(const AnimateOptions& options) {
+  return !options.handles.empty() || !options.second_pose.empty() ||
+         options.part.mode == PartMode::automatic;
 }
 
-// The face model, read on a thread of its own while extraction runs (no future when no face is
-// read).
-std::shared_future<FaceModelHandle> start_face_model(const AnimateOptions& options) {
-  if (!reads_faces(options)) return {};
-  return preload_face_model(options.face.model_path);
-}
-
-// dlib's faces of a picture. A model that cannot be read is no failure: no faces, and the
-// reason in `problem`, so that the cascades take over and the report says so.
-struct FaceReading {
-  std::shared_future<FaceModelHandle> model;
-  std::string problem;  // why no model was read; empty when it was
-  bool tried = false;   // the model was asked for
-};
-
-std::vector<Face> read_faces(FaceReading& reading, const cv::Mat& bgr, const FaceOptions& options) {
-  if (!reading.model.valid()) return {};
-  reading.tried = true;
-  FaceModelHandle model;
-  try {
-    model = reading.model.get();
-  } catch (const Error& e) {
-    reading.problem = e.what();
-    return {};
-  }
-  return detect_faces(bgr, *model, options);
+bool extraction_reads_faces(const Image& image) {
+  return !image.has_alpha() || is_constant(image.alpha, 255);
 }
 
 // The part's reason, and a warning, when the face model was not read or read no face.
-void note_face_reading(const FaceReading& reading, bool found, MovingPart& part,
+void note_face_reading(const FaceReader& reader, bool found, MovingPart& part,
                        AnimateReport& report) {
-  if (!reading.tried) return;
-  if (!reading.problem.empty()) {
-    part.reason = "no face model (" + reading.problem + "); " + part.reason;
-    report.warnings.push_back("no face model (" + reading.problem +
+  if (!reader.tried()) return;
+  if (!reader.problem().empty()) {
+    part.reason = "no face model (" + reader.problem() + "); " + part.reason;
+    report.warnings.push_back("no face model (" + reader.problem() +
                               "): the head is looked for with OpenCV's cascades");
   } else if (!found) {
     part.reason = "dlib found no face; " + part.reason;
@@ -103,8 +81,10 @@ std::optional<Face> optional_face(const Face* face) {
 }
 
 // Key pose B from handles: the picture deformed by them; the handles are the anchors.
-void handle_poses(Preparation& prep, const AnimateOptions& options) {
-  const std::vector<Handle> handles = read_handles(options.handles, prep.image.size());
+void handle_poses(Preparation& prep, const AnimateOptions& options, FaceReader& faces) {
+  const std::optional<Face> face =
+      optional_face(face_on_character(faces.faces(prep.image.bgr), prep.matte));
+  const std::vector<Handle> handles = read_handles(options.handles, prep.image.size(), face);
   HandlePoses h = make_handle_poses(prep.image, prep.matte, handles, options.fit);
   prep.poses = std::move(h.poses);
   prep.anchors = std::move(h.anchors);
@@ -113,24 +93,26 @@ void handle_poses(Preparation& prep, const AnimateOptions& options) {
 // Key pose B from the mirror of the moving part or from a second picture, then the anchors.
 // The faces on the characters (dlib's, when the model was read) go with the poses.
 void corresponding_poses(Preparation& prep, const fs::path& output, const AnimateOptions& options,
-                         FaceReading& faces, AnimateReport& report) {
+                         FaceReader& faces, AnimateReport& report) {
   cv::Mat regions_b;
   if (options.second_pose.empty()) {
-    const std::vector<Face> found = read_faces(faces, prep.image.bgr, options.face);
+    const std::vector<Face> found =
+        options.part.mode == PartMode::automatic ? faces.faces(prep.image.bgr) : std::vector<Face>{};
     MovingPart part = choose_moving_part(prep.image, prep.matte, options.part, found);
     note_face_reading(faces, !found.empty(), part, report);
     prep.poses = make_mirror_poses(prep.image, prep.matte, part);
   } else {
     ensure_not_same_file(options.second_pose, output);
     const Image second = read_image(options.second_pose, options.read);
-    const Matte matte_b = extract_with_seed(second, options);
+    FaceReader faces_b(options.face);
+    faces_b.start();
+    const Matte matte_b = extract_with_seed(second, options, faces_b);
     prep.poses = make_two_picture_poses(prep.image, prep.matte, second, matte_b);
     regions_b = matte_b.regions;
-    const std::vector<Face> found_a = read_faces(faces, prep.image.bgr, options.face);
-    const std::vector<Face> found_b = read_faces(faces, second.bgr, options.face);
-    prep.poses.face_a = optional_face(face_on_character(found_a, prep.matte));
-    prep.poses.face_b = optional_face(face_on_character(found_b, matte_b));
-    if (!faces.problem.empty()) report.warnings.push_back("no face model (" + faces.problem + ")");
+    prep.poses.face_a = optional_face(face_on_character(faces.faces(prep.image.bgr), prep.matte));
+    prep.poses.face_b = optional_face(face_on_character(faces_b.faces(second.bgr), matte_b));
+    if (!faces.problem().empty())
+      report.warnings.push_back("no face model (" + faces.problem() + ")");
   }
   prep.correspondence = correspond(prep.poses, prep.matte.regions, regions_b, options.correspond);
   prep.anchors = prep.correspondence->anchors;
@@ -144,15 +126,18 @@ Preparation prepare_poses(const fs::path& input, const fs::path& output,
                           AnimateReport& report) {
   Preparation prep;
   Stopwatch lap;
+  // The face model loads while the picture is read and the character extracted (which asks for
+  // the faces once its regions are found).
+  FaceReader faces(options.face);
+  if (poses_read_faces(options)) faces.start();
   prep.image = read_image(input, options.read);
   check_memory_budget(input, output, prep.image.size(), options);  // before the big allocations
   report.width = prep.image.width();
   report.height = prep.image.height();
-  FaceReading faces;
-  faces.model = start_face_model(options);  // loads while the character is extracted
+  if (extraction_reads_faces(prep.image)) faces.start();
   {
     ProgressStage stage(progress, "extract", 0);
-    prep.matte = extract_with_seed(prep.image, options);
+    prep.matte = extract_with_seed(prep.image, options, faces);
   }
   report_extraction(prep.matte, report);
   report.timings_ms.extract = lap.lap_ms();
@@ -162,7 +147,7 @@ Preparation prepare_poses(const fs::path& input, const fs::path& output,
       throw Error(ErrorCode::usage, "--second-pose and --handles cannot be used together");
     }
     if (!options.handles.empty()) {
-      handle_poses(prep, options);
+      handle_poses(prep, options, faces);
     } else {
       corresponding_poses(prep, output, options, faces, report);
     }
