@@ -50,8 +50,17 @@ OutputFormat output_format(const fs::path& output, const AnimateOptions& options
   return format;
 }
 
+// A picture with a background of its own transparency (a sprite: the matte is its alpha
+// channel) keeps it under the default plate: what lies under its transparent pixels is no
+// background to inpaint from. MP4 has no alpha: there the plate is inpainted as for any picture.
+bool keeps_own_transparency(const Preparation& prep, const PlateSpec& plate, OutputFormat format) {
+  return plate.kind == PlateKind::inpaint && prep.matte.source == "alpha-channel" &&
+         format != OutputFormat::mp4;
+}
+
 cv::Mat background_plate(const Preparation& prep, const fs::path& output,
                          const AnimateOptions& options, const PlateSpec& plate_spec) {
+  if (plate_spec.kind == PlateKind::transparent) return cv::Mat::zeros(prep.image.size(), CV_8UC4);
   cv::Mat plate_picture;
   if (plate_spec.kind == PlateKind::image) {
     ensure_not_same_file(plate_spec.path, output);
@@ -154,7 +163,7 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
                            const AnimateOptions& options, Progress& progress) {
   ensure_valid(options);
   ensure_not_same_file(input, output);
-  const PlateSpec plate_spec = parse_plate(options.background.plate);
+  PlateSpec plate_spec = parse_plate(options.background.plate);
   const OutputFormat format = output_format(output, options, plate_spec);
 
   AnimateReport report;
@@ -169,6 +178,7 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
     ensure_not_same_file(options.flow_out, output);
   }
 
+  if (keeps_own_transparency(prep, plate_spec, format)) plate_spec.kind = PlateKind::transparent;
   const cv::Mat plate = background_plate(prep, output, options, plate_spec);
   const FrameRenderer renderer(prep.poses, fields.d_ab, fields.d_ba, plate, options.inverse);
   const std::vector<double> times = schedule_times(options.schedule);
