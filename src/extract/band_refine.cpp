@@ -32,7 +32,7 @@
 namespace charanim {
 
 cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefineOptions& o,
-                    int start_step) {
+                    int start_step, const cv::Mat& certain) {
   ensure_valid(o);
   CHARANIM_ASSERT(bgr.type() == CV_8UC3 && hard.type() == CV_8UC1 && hard.size() == bgr.size());
   const int b = static_cast<int>(std::lround(o.band * std::max(bgr.cols, bgr.rows)));
@@ -60,7 +60,9 @@ cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefine
   out(roi).setTo(0);
   out(roi).setTo(255, (labels == cv::GC_FGD) | (labels == cv::GC_PR_FGD));
   if (cv::countNonZero(out) == 0) return hard;
-  return without_small_holes(character_pieces(out), o.hole_fraction);
+  cv::Mat kept = character_pieces(out);
+  if (!certain.empty()) kept |= pieces_touching(out, certain);
+  return without_small_holes(kept, o.hole_fraction);
 }
 
 }  // namespace charanim

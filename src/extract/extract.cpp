@@ -658,11 +658,15 @@ cv::Mat working_size_grabcut(const GrabCutInput& gc, const ExtractOptions& o) {
 
 // 4. Full size: upsample, solve the band around the boundary again (band_refine), snap to the
 // picture's edges and soften the boundary.
-void full_size_matte(const Image& image, const cv::Mat& hard_small, const CharacterRegions& regions,
-                     const Sizes& z, const ExtractOptions& o, Matte& matte) {
-  const cv::Mat hard = z.working.size() == z.full
-                           ? hard_small
-                           : band_refine(image.bgr, resize_mask(hard_small, z.full), o.grabcut);
+void full_size_matte(const Image& image, const cv::Mat& hard_small, const cv::Mat& certain,
+                     const CharacterRegions& regions, const Sizes& z, const ExtractOptions& o,
+                     Matte& matte) {
+  const cv::Mat certain_full = certain.empty() ? cv::Mat() : nearest(certain, z.full);
+  const cv::Mat hard =
+      z.working.size() == z.full
+          ? hard_small
+          : band_refine(image.bgr, resize_mask(hard_small, z.full), o.grabcut, kSubsampledStart,
+                        certain_full);
   matte.alpha = soft_alpha(hard, image.bgr, 1.0 / z.ws, o.soft);
   matte.box = bounding_box(matte.alpha);
   if (matte.box.area() == 0) throw Error(ErrorCode::nothing_to_animate, "no character found");
@@ -705,7 +709,7 @@ Matte extract_character(const Image& image, const ExtractOptions& options,
   summary.grabcut_ms = ms_since(t1);
 
   const auto t2 = Clock::now();
-  full_size_matte(image, hard_small, regions, z, options, matte);
+  full_size_matte(image, hard_small, gc.certain_fg, regions, z, options, matte);
   summary.refine_ms = ms_since(t2);
   summary.total_ms = ms_since(t0);
   return matte;

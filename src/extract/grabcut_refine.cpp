@@ -50,6 +50,28 @@ void run_grabcut(const cv::Mat& bgr, cv::Mat& mask, const cv::Rect& box, int ite
 
 }  // namespace
 
+// The connected pieces of `hard` that touch `certain` (what is the character for certain is
+// kept with all of its piece, however small beside the largest).
+cv::Mat pieces_touching(const cv::Mat& hard, const cv::Mat& certain) {
+  cv::Mat cc;
+  const int m = cv::connectedComponents(hard, cc, 8, CV_32S);
+  std::vector<bool> touch(static_cast<std::size_t>(m), false);
+  for (int y = 0; y < cc.rows; ++y) {
+    const int* c = cc.ptr<int>(y);
+    const std::uint8_t* k = certain.ptr<std::uint8_t>(y);
+    for (int x = 0; x < cc.cols; ++x)
+      if (k[x] && c[x] > 0) touch[static_cast<std::size_t>(c[x])] = true;
+  }
+  cv::Mat out = cv::Mat::zeros(hard.size(), CV_8U);
+  for (int y = 0; y < cc.rows; ++y) {
+    const int* c = cc.ptr<int>(y);
+    std::uint8_t* o = out.ptr<std::uint8_t>(y);
+    for (int x = 0; x < cc.cols; ++x)
+      if (c[x] > 0 && touch[static_cast<std::size_t>(c[x])]) o[x] = 255;
+  }
+  return out;
+}
+
 cv::Mat character_pieces(const cv::Mat& hard, double piece_fraction, double piece_gap) {
   // One character, one silhouette: the largest connected piece, joined by every piece at least
   // `piece_fraction` of its area that lies within `piece_gap` (share of the long side) of what is
@@ -177,7 +199,9 @@ cv::Mat grabcut_refine(const GrabCutInput& in, const GrabCutRefineOptions& o) {
   first_pass(in, box, o, mask);
   if (!in.first_pass_only) constrained_pass(in, box, o, mask);
   const cv::Mat hard = (mask == cv::GC_FGD) | (mask == cv::GC_PR_FGD);
-  return without_small_holes(character_pieces(hard), o.hole_fraction);
+  cv::Mat kept = character_pieces(hard);
+  if (!in.certain_fg.empty()) kept |= pieces_touching(hard, in.certain_fg);
+  return without_small_holes(kept, o.hole_fraction);
 }
 
 }  // namespace charanim

@@ -83,9 +83,13 @@ cv::Mat grabcut_refine(const GrabCutInput& input, const GrabCutRefineOptions& op
 // (grabcut_solve.hpp: up to a choice among equal minimum cuts). The small copy cannot hold what is
 // a pixel or two wide there (a thin leg, a hand, the gap under an arm); the band takes back what
 // lies near the coarse boundary. Then character_pieces and without_small_holes as in
-// grabcut_refine. Returns `hard` when the band is 0 or one label has no pixel in the band's box.
+// grabcut_refine, the pieces that touch `certain` (may be empty) kept too. Returns `hard` when
+// the band is 0 or one label has no pixel in the band's box.
 cv::Mat band_refine(const cv::Mat& bgr, const cv::Mat& hard, const GrabCutRefineOptions& options,
-                    int start_step = kSubsampledStart);
+                    int start_step = kSubsampledStart, const cv::Mat& certain = {});
+
+// The connected pieces of `hard` that touch `certain` (CV_8U, same size).
+cv::Mat pieces_touching(const cv::Mat& hard, const cv::Mat& certain);
 
 // The character's pieces of a hard mask: its largest 8-connected piece, joined by every piece of
 // at least `piece_fraction` × that area within `piece_gap` × the long side of a kept piece
