@@ -66,14 +66,16 @@ trap 'rm -rf "$tmp"' EXIT
 convert "$tmp"/f-000.png "$tmp"/f-003.png "$tmp"/f-006.png "$tmp"/f-009.png "$tmp"/f-012.png \
   -resize 50% +append docs/images/example_strip.png
 
-# A painting from ../shared/data (public domain): frames 0, 3, 6, 9, 12 of the Mona Lisa.
+# A portrait photo from ../shared/data (public domain): frames 0, 3, 6, 9, 12 of Grace Hopper's
+# head turn.
+portrait=../shared/data/portraits/matplotlib_grace_hopper.jpg
 mona=../shared/data/portraits/painting_mona-lisa.jpg
-if [ -f "$mona" ]; then
-  "$charanim" animate "$mona" -o "$tmp/m.png" --frames 24 -q
-  convert "$tmp"/m-000.png "$tmp"/m-003.png "$tmp"/m-006.png "$tmp"/m-009.png "$tmp"/m-012.png \
-    -resize 30% +append docs/images/mona_lisa_strip.png
+if [ -f "$portrait" ]; then
+  "$charanim" animate "$portrait" -o "$tmp/p.png" --frames 24 -q
+  convert "$tmp"/p-000.png "$tmp"/p-003.png "$tmp"/p-006.png "$tmp"/p-009.png "$tmp"/p-012.png \
+    -resize 50% +append docs/images/portrait_strip.png
 else
-  echo "readme_assets: $mona not found: docs/images/mona_lisa_strip.png left as it is" >&2
+  echo "readme_assets: $portrait not found: docs/images/portrait_strip.png left as it is" >&2
 fi
 
 # What the extraction finds (charanim extract --overlay): regions, box and matte outline, on the

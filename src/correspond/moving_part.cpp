@@ -363,7 +363,7 @@ void automatic_part(const Image& image, const Matte& matte, const PartOptions& o
   if (dlib_head(image, matte, faces, part)) return;
   const std::string note = faces.empty() ? "" : "the dlib face lies off the character; ";
   part.kind = "whole";
-  part.reason = "no face detected inside the character";
+  part.reason = "the cascades found no face inside the character";
   const bool any_face = cascade_head(image, matte, options, part, hard);
   int neck = 0;
   const cv::Rect frame(0, 0, image.width(), image.height());
@@ -374,7 +374,8 @@ void automatic_part(const Image& image, const Matte& matte, const PartOptions& o
       hard = head;
       part.kind = "head";
       part.detector = PartDetector::silhouette;
-      part.reason = (any_face ? "no face on the character; " : "no face detected; ") +
+      part.reason = (any_face ? "the cascades found no face on the character; "
+                              : "the cascades found no face; ") +
                     std::string("the silhouette above its neck at y = ") + std::to_string(neck);
     }
   }
