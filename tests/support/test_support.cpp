@@ -60,6 +60,14 @@ std::vector<std::string> ScratchDir::files() const {
   return names;
 }
 
+Matte matte_of(const cv::Mat& alpha) {
+  Matte m;
+  m.alpha = alpha.clone();
+  m.box = cv::boundingRect(alpha >= 128);
+  m.source = "test";
+  return m;
+}
+
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::stringstream s;

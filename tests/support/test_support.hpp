@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 
+#include "charanim/extract/extract.hpp"
+
 namespace charanim::test {
 
 // The data folder (CHARANIM_SHARED_DATA), or nullopt when it is absent.
@@ -90,6 +92,9 @@ struct SyntheticCharacter {
 SyntheticCharacter make_synthetic_character(cv::Size size = {240, 200});
 
 // The whole content of a file ("" when it cannot be read).
+// A matte whose alpha is `alpha` (CV_8UC1), its box the bounding box of alpha ≥ 128.
+Matte matte_of(const cv::Mat& alpha);
+
 std::string slurp(const std::filesystem::path& path);
 
 // Number of lines in a text (a final line without a newline counts).

@@ -14,12 +14,31 @@
 namespace charanim {
 namespace {
 
-Matte matte_of(const cv::Mat& mask) {
-  Matte m;
-  m.alpha = mask.clone();
-  m.box = cv::boundingRect(mask);
-  m.source = "test";
-  return m;
+using test::matte_of;
+
+// A textured synthetic character (the dense registration needs texture to hold on to) and a
+// second picture of it moved by (+6, +4) over the first picture's background, as two poses.
+struct ShiftedPair {
+  test::SyntheticCharacter a;
+  KeyPoses poses;
+};
+
+ShiftedPair shifted_textured_pair() {
+  ShiftedPair pair{test::make_synthetic_character({260, 220}), {}};
+  test::SyntheticCharacter& c = pair.a;
+  cv::Mat texture(c.bgr.size(), CV_8UC3);
+  cv::randu(texture, 0, 60);
+  cv::GaussianBlur(texture, texture, cv::Size(5, 5), 0);
+  cv::add(c.bgr, texture, c.bgr, c.mask);
+  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 6, 0, 1, 4);
+  cv::Mat bgr_b, mask_b;
+  cv::warpAffine(c.bgr, bgr_b, shift, c.bgr.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
+  cv::warpAffine(c.mask, mask_b, shift, c.mask.size(), cv::INTER_NEAREST);
+  cv::Mat b = c.bgr.clone();
+  bgr_b.copyTo(b, mask_b);
+  pair.poses = make_two_picture_poses(Image{c.bgr, cv::Mat()}, matte_of(c.mask),
+                                      Image{b, cv::Mat()}, matte_of(mask_b));
+  return pair;
 }
 
 // Distance from p to the closed polyline c.
@@ -229,21 +248,9 @@ TEST(Correspond, MirroredHeadsFeaturesSlideAcrossItAsOneLayout) {
 }
 
 TEST(Correspond, TwoPicturesOfATranslatedCharacterGiveTheTranslation) {
-  test::SyntheticCharacter c = test::make_synthetic_character({260, 220});
-  // Texture on the character, so that the dense registration has something to hold on to.
-  cv::Mat texture(c.bgr.size(), CV_8UC3);
-  cv::randu(texture, 0, 60);
-  cv::GaussianBlur(texture, texture, cv::Size(5, 5), 0);
-  cv::add(c.bgr, texture, c.bgr, c.mask);
-  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 6, 0, 1, 4);
-  cv::Mat bgr_b, mask_b;
-  cv::warpAffine(c.bgr, bgr_b, shift, c.bgr.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
-  cv::warpAffine(c.mask, mask_b, shift, c.mask.size(), cv::INTER_NEAREST);
-  // Same background in both pictures: paste B's character over A's background.
-  cv::Mat b = c.bgr.clone();
-  bgr_b.copyTo(b, mask_b);
-  const KeyPoses poses = make_two_picture_poses(Image{c.bgr, cv::Mat()}, matte_of(c.mask),
-                                                Image{b, cv::Mat()}, matte_of(mask_b));
+  const ShiftedPair pair = shifted_textured_pair();
+  const test::SyntheticCharacter& c = pair.a;
+  const KeyPoses& poses = pair.poses;
   const Correspondence corr = correspond(poses, cv::Mat(), cv::Mat());
   std::vector<double> errors;
   for (Eigen::Index i = 0; i < corr.anchors.size(); ++i) {
@@ -416,19 +423,9 @@ TEST(Correspond, LandmarkAnchorsSurviveTheAnchorsThatCrossThem) {
   // Two pictures of a textured character moved (+6, +4), but a face whose landmarks claim a move
   // of (−30, +24): the flow and silhouette anchors follow the picture and cross the landmarks.
   // paths. The weaker anchors are dropped, the 68 landmark anchors all stay.
-  test::SyntheticCharacter c = test::make_synthetic_character({260, 220});
-  cv::Mat texture(c.bgr.size(), CV_8UC3);
-  cv::randu(texture, 0, 60);
-  cv::GaussianBlur(texture, texture, cv::Size(5, 5), 0);
-  cv::add(c.bgr, texture, c.bgr, c.mask);
-  const cv::Mat shift = (cv::Mat_<double>(2, 3) << 1, 0, 6, 0, 1, 4);
-  cv::Mat bgr_b, mask_b;
-  cv::warpAffine(c.bgr, bgr_b, shift, c.bgr.size(), cv::INTER_LINEAR, cv::BORDER_REFLECT);
-  cv::warpAffine(c.mask, mask_b, shift, c.mask.size(), cv::INTER_NEAREST);
-  cv::Mat b = c.bgr.clone();
-  bgr_b.copyTo(b, mask_b);
-  KeyPoses poses = make_two_picture_poses(Image{c.bgr, cv::Mat()}, matte_of(c.mask),
-                                          Image{b, cv::Mat()}, matte_of(mask_b));
+  ShiftedPair pair = shifted_textured_pair();
+  const test::SyntheticCharacter& c = pair.a;
+  KeyPoses& poses = pair.poses;
   const cv::Rect box = cv::boundingRect(c.mask);
   Face fa;
   fa.landmarks = face_template(box.x + box.width / 2.0, box.y + box.height / 2.0, 0);

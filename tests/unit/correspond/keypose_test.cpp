@@ -3,15 +3,12 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
+#include "support/test_support.hpp"
+
 namespace charanim {
 namespace {
 
-Matte matte_of(const cv::Mat& mask) {
-  Matte m;
-  m.alpha = mask.clone();
-  m.box = cv::boundingRect(mask);
-  return m;
-}
+using test::matte_of;
 
 // A lopsided head on a neck and shoulders: a disc with a bun on the picture's right, a neck
 // below it, a wide body below that. Random colours, so that every pixel is traceable.
