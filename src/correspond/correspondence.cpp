@@ -736,6 +736,9 @@ constexpr int kLandmarkFieldRounds = 4;
 // The flow inside the face and the feature blocks must agree with the landmark field within
 // this × the interocular distance.
 constexpr double kLandmarkAgreement = 0.2;
+// Outside the face the landmark field is an extrapolation: under the mirror the flow there (hair,
+// headwear) must agree with it within this many times the face's tolerance.
+constexpr double kOutsideFaceAgreement = 2.0;
 
 // The two silhouettes, sampled alike, and the pairing of their samples.
 struct Silhouettes {
@@ -1049,12 +1052,16 @@ void add_silhouette_anchors(const KeyPoses& poses, const Silhouettes& sil, const
   }
 }
 
-// Whether the flow anchor p → q agrees with the landmark field (always, outside the face).
+// Whether the flow anchor p → q agrees with the landmark field: inside the face within the
+// agreement, outside it within kOutsideFaceAgreement times that under the mirror (where the
+// flow between a head and its mirror pairs unlike hair), always outside it for two pictures.
 bool agrees_with_landmarks(const Registration& reg, const Eigen::Vector2d& p,
                            const Eigen::Vector2d& q) {
-  if (reg.landmark.empty() || at_or_zero(reg.face, p) == 0) return true;
+  if (reg.landmark.empty()) return true;
+  const bool inside = at_or_zero(reg.face, p) != 0;
+  if (!inside && !reg.mirror) return true;
   const cv::Vec2f c = sample_field(reg.landmark, static_cast<float>(p.x()), static_cast<float>(p.y()));
-  return (q - p - Eigen::Vector2d(c[0], c[1])).norm() <= reg.agreement;
+  return (q - p - Eigen::Vector2d(c[0], c[1])).norm() <= (inside ? 1.0 : kOutsideFaceAgreement) * reg.agreement;
 }
 
 // Flow anchors on a grid inside the character and the part, away from moved blocks and, in the

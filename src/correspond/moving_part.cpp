@@ -286,6 +286,25 @@ cv::Mat connected_to(const cv::Mat& candidate, const cv::Mat& seed) {
   return out;
 }
 
+// Beside the face the cut runs level with the ears, through hair that falls on: a hard end there
+// would leave a slab of mirrored hair over the picture's own. In the columns beyond the jaw the
+// head's weight fades from the cut down to the chin's height, where the neck begins, through
+// the character's pixels under the cut (head hair, not the body: the body starts below the chin).
+void fade_hair_to_chin(const cv::Mat& alpha, HeadRegion& region, double jaw_left, double jaw_right,
+                       double chin_y) {
+  const int chin = std::min(alpha.rows - 1, static_cast<int>(std::lround(chin_y)));
+  for (const cv::Point& cut : region.seam) {
+    if (cut.x >= jaw_left && cut.x <= jaw_right) continue;
+    if (cut.y < 0 || cut.y >= chin || !region.hard.at<std::uint8_t>(cut.y, cut.x)) continue;
+    const double span = chin - cut.y;
+    for (int y = cut.y + 1; y <= chin && alpha.at<std::uint8_t>(y, cut.x) >= 128; ++y) {
+      const auto ramp = static_cast<std::uint8_t>(std::lround(254 * (1 - (y - cut.y) / span)));
+      std::uint8_t& m = region.mask.at<std::uint8_t>(y, cut.x);
+      m = std::max(m, ramp);
+    }
+  }
+}
+
 // The dlib face on the character as the head (head_region()); false when there is none.
 bool dlib_head(const Image& image, const Matte& matte, const std::vector<Face>& faces,
                MovingPart& part) {
@@ -450,6 +469,7 @@ HeadRegion head_region(const cv::Mat& bgr, const Matte& matte, const Face& face,
   seed &= above;
   region.hard = connected_to(above & reach & (matte.alpha >= 128), seed);
   region.mask = feathered(region.hard, kHeadFeather * h);
+  fade_hair_to_chin(matte.alpha, region, jaw_left, jaw_right, lm[8].y());
   return region;
 }
 

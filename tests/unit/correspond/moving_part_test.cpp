@@ -1,10 +1,13 @@
 #include "charanim/correspond/moving_part.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
+
+#include "support/test_support.hpp"
 
 #include "charanim/correspond/keypose.hpp"
 
@@ -80,13 +83,7 @@ Portrait drawn_portrait() {
   return p;
 }
 
-Matte matte_of(const cv::Mat& alpha) {
-  Matte m;
-  m.alpha = alpha.clone();
-  m.box = cv::boundingRect(alpha >= 128);
-  m.source = "test";
-  return m;
-}
+using test::matte_of;
 
 TEST(HeadRegion, HoldsTheFaceAndHairAndNothingBelowTheChin) {
   const Portrait p = drawn_portrait();
@@ -102,6 +99,27 @@ TEST(HeadRegion, HoldsTheFaceAndHairAndNothingBelowTheChin) {
   EXPECT_EQ(head.mask.at<std::uint8_t>(350, 200), 0) << "the body";
   // The soft mask only grows the hard one.
   EXPECT_EQ(cv::countNonZero(head.hard > head.mask), 0);
+}
+
+TEST(HeadRegion, HairFallingBesideTheFaceFadesOutDownToTheChin) {
+  Portrait p = drawn_portrait();
+  const cv::Rect strand(105, 150, 26, 150);  // hair hanging on the picture's left, to y = 300
+  p.bgr(strand).setTo(cv::Scalar(30, 50, 90));
+  p.alpha(strand).setTo(255);
+  const HeadRegion head = head_region(p.bgr, matte_of(p.alpha), p.face, face_axis(p.face));
+  const int x = 115;
+  const auto cut = std::find_if(head.seam.begin(), head.seam.end(),
+                                [&](const cv::Point& q) { return q.x == x; });
+  ASSERT_NE(cut, head.seam.end());
+  ASSERT_LT(cut->y, kChin - 20) << "beside the face the cut runs level with the ears";
+  EXPECT_EQ(head.hard.at<std::uint8_t>(cut->y, x), 255);
+  // Below the cut the weight falls steadily, is about half-way at half the way to the chin, and
+  // nothing below the chin's height is head.
+  for (int y = cut->y + 1; y <= kChin; ++y)
+    EXPECT_LE(head.mask.at<std::uint8_t>(y, x), head.mask.at<std::uint8_t>(y - 1, x)) << y;
+  const int middle = (cut->y + static_cast<int>(kChin)) / 2;
+  EXPECT_NEAR(head.mask.at<std::uint8_t>(middle, x), 128, 40);
+  EXPECT_EQ(cv::countNonZero(head.mask(cv::Rect(strand.x, kChin + 2, strand.width, 40))), 0);
 }
 
 TEST(HeadRegion, TheSeamRunsUnderTheJawOneRowPerColumn) {
