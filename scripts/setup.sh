@@ -16,6 +16,7 @@ packages=(
   libdlib-dev libdlib-data  # faces: HOG detector and the 68-point shape predictor
   libgtest-dev libgmock-dev libbenchmark-dev
   imagemagick time
+  libcpp-httplib-dev chromium chromium-driver python3-selenium  # charanim studio: its HTTP server; its real-browser test
   clang libclang-rt-14-dev llvm  # sanitizer and fuzz builds: clang, libFuzzer + ASan/UBSan runtimes, llvm-symbolizer
 )
 

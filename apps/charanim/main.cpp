@@ -26,6 +26,7 @@
 #include "extract_command.hpp"
 #include "inspect_command.hpp"
 #include "shared_flags.hpp"
+#include "studio_command.hpp"
 
 namespace charanim::cli {
 namespace {
@@ -101,6 +102,8 @@ int main(int argc, char** argv) {
   CLI::App* inspect_cmd = setup_inspect(app, inspect);
   CompareCli compare;
   CLI::App* compare_cmd = setup_compare(app, compare);
+  StudioCli studio;
+  CLI::App* studio_cmd = setup_studio(app, studio);
 
   try {
     app.parse(argc, argv);
@@ -123,6 +126,7 @@ int main(int argc, char** argv) {
     if (extract_cmd->parsed()) return run_extract(extract);
     if (inspect_cmd->parsed()) return run_inspect(inspect);
     if (compare_cmd->parsed()) return run_compare(compare);
+    if (studio_cmd->parsed()) return run_studio(studio);
     return static_cast<int>(ErrorCode::usage);
   } catch (const Error& e) {
     std::cerr << "charanim: " << one_line(e.what()) << "\n";
