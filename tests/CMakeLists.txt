@@ -52,6 +52,11 @@ if(TARGET charanim_example)
 endif()
 gtest_discover_tests(charanim_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
+option(CHARANIM_BROWSER_TEST "Test charanim studio's page in headless Chromium" ON)
+if(CHARANIM_BROWSER_TEST)
+  add_subdirectory(browser)
+endif()
+
 # Checks of the source tree: no function in src/ or apps/ over 100 lines unless allowed with a
 # reason; every options field in the config's field lists; every key --save-config writes
 # documented in docs/config.md.
