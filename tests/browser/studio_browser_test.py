@@ -1,8 +1,9 @@
 #!/usr/bin/python3
 """The studio's page in a real browser: headless Chromium driven by Selenium opens the page,
 uploads a picture through the file input, waits for the overlay and the preview, exports a GIF
-and checks the download (GIF89a, the frame count asked), and saves a screenshot that must not be
-blank.
+and checks the download (GIF89a, the frame count asked), saves the settings and replays them
+with `charanim animate --config` (the same bytes as the export), and saves a screenshot of the page (overlay, sliders,
+preview, the finished export) that must not be blank.
 
 Usage: studio_browser_test.py --charanim BUILD/charanim --picture PICTURE --out FOLDER [--frames N]
 Exit 0 passed, 1 failed, 77 skipped (no Chromium, chromedriver or Selenium).
@@ -90,7 +91,7 @@ def make_driver(downloads):
     options = webdriver.ChromeOptions()
     options.binary_location = shutil.which("chromium")
     for arg in ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage",
-                "--window-size=1280,1000", "--no-first-run", "--disable-extensions",
+                "--window-size=1280,1180", "--no-first-run", "--disable-extensions",
                 "--user-data-dir=" + os.path.join(downloads, "profile")]:
         options.add_argument(arg)
     options.add_experimental_option("prefs", {"download.default_directory": downloads,
@@ -152,11 +153,6 @@ def run(args, downloads, tmp):
         print("overlay and preview in %.1f s" % (time.time() - started))
         assert overlay_pixels(driver) > 50, "the overlay has no matte outline"
         assert driver.execute_script("return document.getElementById('preview').naturalWidth") > 0
-        os.makedirs(args.out, exist_ok=True)
-        shot = os.path.join(args.out, "studio.png")
-        driver.save_screenshot(shot)
-        distinct = png_distinct_rows(shot)
-        assert distinct > 20, "the screenshot is blank (%d distinct rows)" % distinct
         driver.find_element("id", "format").send_keys("GIF")
         driver.find_element("id", "export").click()
         wait_for(driver, "export", 300)
@@ -165,7 +161,20 @@ def run(args, downloads, tmp):
         with open(gif, "rb") as f:
             frames = gif_frames(f.read())
         assert frames == args.frames, "the GIF has %d frames, %d were asked" % (frames, args.frames)
-        print("download %s: GIF89a, %d frames; screenshot %s (%d distinct rows)"
+        driver.find_element("id", "save").click()
+        settings = wait_for_download(downloads, "settings.json", 30)
+        replay = os.path.join(downloads, "replay.gif")
+        subprocess.run([args.charanim, "animate", args.picture, "--config", settings, "-o", replay, "-q"],
+                       check=True, timeout=300)
+        with open(replay, "rb") as a, open(gif, "rb") as b:
+            assert a.read() == b.read(), "charanim animate --config settings.json differs from the export"
+        os.makedirs(args.out, exist_ok=True)
+        shot = os.path.join(args.out, "studio.png")
+        driver.save_screenshot(shot)
+        distinct = png_distinct_rows(shot)
+        assert distinct > 20, "the screenshot is blank (%d distinct rows)" % distinct
+        print("download %s: GIF89a, %d frames, the same bytes as the CLI with the saved settings; "
+              "screenshot %s (%d distinct rows)"
               % (os.path.basename(gif), frames, shot, distinct))
     finally:
         if driver is not None:
