@@ -19,6 +19,8 @@ const state = {
   generation: 0,     // the latest refresh; older answers are dropped
   timer: 0,
   reinspect: false,
+  running: false,    // a refresh is waiting for the server: the next one starts when it ends
+  pending: false,
 };
 
 function flag(name, value) { document.body.dataset[name] = value; }
@@ -109,6 +111,7 @@ async function openPicture(file) {
   state.small.width = w;
   state.small.height = h;
   state.small.getContext("2d").drawImage(bitmap, 0, 0, w, h);
+  state.generation++;  // answers about the previous picture are dropped
   state.inspect = null;
   state.charBox = state.partBox = null;
   state.charEdited = false;
@@ -240,7 +243,26 @@ function refresh(reinspect, delay = 250) {
   state.timer = setTimeout(run, delay);
 }
 
+// One refresh at a time: changes made meanwhile are sent together once it has ended, so that a
+// slider dragged across its range does not fill the server's queue.
 async function run() {
+  if (state.running) {
+    state.pending = true;
+    return;
+  }
+  state.running = true;
+  try {
+    await refreshNow();
+  } finally {
+    state.running = false;
+  }
+  if (state.pending) {
+    state.pending = false;
+    run();
+  }
+}
+
+async function refreshNow() {
   const generation = ++state.generation;
   const reinspect = state.reinspect;
   state.reinspect = false;

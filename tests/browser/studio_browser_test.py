@@ -137,6 +137,19 @@ def overlay_pixels(driver):
         return n;""")
 
 
+def drag_part_corner(driver, dx, dy):
+    """Drags the moving part's resize corner on the overlay by (dx, dy) CSS pixels."""
+    from selenium.webdriver.common.action_chains import ActionChains
+    canvas = driver.find_element("id", "overlay")
+    x, y, width, height = driver.execute_script("""
+        const c = document.getElementById('overlay'), r = c.getBoundingClientRect();
+        const b = state.partBox, k = r.width / c.width;
+        return [(b[0] + b[2]) * k, (b[1] + b[3]) * k, r.width, r.height];""")
+    driver.execute_script("document.body.dataset.overlay = ''; document.body.dataset.preview = ''")
+    ActionChains(driver).move_to_element_with_offset(canvas, int(x - width / 2), int(y - height / 2)) \
+        .click_and_hold().move_by_offset(dx, dy).release().perform()
+
+
 def run(args, downloads, tmp):
     proc, url = start_studio(args.charanim, tmp)
     driver = None
@@ -153,6 +166,15 @@ def run(args, downloads, tmp):
         print("overlay and preview in %.1f s" % (time.time() - started))
         assert overlay_pixels(driver) > 50, "the overlay has no matte outline"
         assert driver.execute_script("return document.getElementById('preview').naturalWidth") > 0
+        # Dragging the part's corner makes it a box (part.mode rect), and the page asks again.
+        before = driver.execute_script("return state.partBox.slice()")
+        drag_part_corner(driver, -12, -10)
+        wait_for(driver, "overlay", 120)
+        wait_for(driver, "preview", 120)
+        after = driver.execute_script("return state.partBox.slice()")
+        mode = driver.execute_script("return document.getElementById('part').value")
+        assert mode == "rect" and after != before, "dragging the part: %s %s -> %s" % (mode, before, after)
+        print("part box dragged: %s -> %s" % (before, after))
         driver.find_element("id", "format").send_keys("GIF")
         driver.find_element("id", "export").click()
         wait_for(driver, "export", 300)
