@@ -89,19 +89,18 @@ std::string client_message(const std::string& what, const fs::path& input, const
 }
 
 // An animate job: the CLI's pipeline, writing into the job's folder.
-JobOutcome run_animate_job(const JobSpec& spec, const fs::path& input, const fs::path& folder,
-                           Progress& progress) {
+JobOutcome run_animate_job(const JobSpec& spec, AnimateOptions options, const fs::path& input,
+                           const fs::path& folder, Progress& progress) {
   const fs::path output = folder / ("output" + extension_of(spec.format));
-  AnimateOptions options = spec.options;
   options.format = spec.format;
   animate_file(input, output, options, progress);
   return {200, content_type_of(spec.format), read_bytes(output)};
 }
 
-JobOutcome run_inspect_job(const JobSpec& spec, const fs::path& input, const fs::path& folder,
-                           Progress& progress) {
+JobOutcome run_inspect_job(const AnimateOptions& options, const fs::path& input,
+                           const fs::path& folder, Progress& progress) {
   AnimateReport report;
-  const Preparation prep = prepare_poses(input, folder / "inspect", spec.options, progress, report);
+  const Preparation prep = prepare_poses(input, folder / "inspect", options, progress, report);
   return {200, "application/json", inspect_json(prep)};
 }
 
@@ -321,15 +320,16 @@ void JobQueue::run(Job& job) {
     folder = make_private_folder(root_, "job");
     input = folder / ("input" + spec.image_suffix);
     write_bytes(input, spec.image);
-    JobSpec own = spec;  // the options with the second pose's file in the folder
+    AnimateOptions options = spec.options;  // with the second pose's file in the folder
     if (!spec.second.empty()) {
       second = folder / ("second" + spec.second_suffix);
       write_bytes(second, spec.second);
-      own.options.second_pose = second;
+      options.second_pose = second;
     }
     JobProgress progress(job);
-    outcome = spec.kind == JobKind::animate ? run_animate_job(own, input, folder, progress)
-                                            : run_inspect_job(own, input, folder, progress);
+    outcome = spec.kind == JobKind::animate
+                  ? run_animate_job(spec, std::move(options), input, folder, progress)
+                  : run_inspect_job(options, input, folder, progress);
   } catch (const Cancelled&) {
     state = JobState::cancelled;
     outcome = error_outcome(409, "cancelled");

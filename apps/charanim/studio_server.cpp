@@ -9,6 +9,7 @@
 
 #include "charanim/core/options.hpp"
 #include "charanim/pipeline/config.hpp"
+#include "charanim/pipeline/memory_budget.hpp"
 #include "charanim/render/background.hpp"
 #include "charanim/version.hpp"
 #include "studio_assets.hpp"
@@ -92,6 +93,12 @@ AnimateOptions options_of(const Request& req, const StudioSettings& settings) {
   if (options.read.max_pixels > settings.max_pixels) {
     throw Error(ErrorCode::usage, "config: read.max_pixels is over the studio's limit of " +
                                       std::to_string(settings.max_pixels) + " (--max-pixels)");
+  }
+  // The memory budget a config may set is at most what the machine has (0 = that, the default).
+  const std::optional<std::int64_t> available = available_memory_bytes();
+  if (options.memory.max_mb > 0 && available && options.memory.max_mb > (*available >> 20)) {
+    throw Error(ErrorCode::usage, "config: memory.max_mb is over the " +
+                                      std::to_string(*available >> 20) + " MiB available");
   }
   refuse_client_paths(options);
   ensure_valid(options);

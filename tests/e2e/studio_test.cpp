@@ -10,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <memory>
 #include <set>
 #include <thread>
@@ -79,14 +80,18 @@ class Studio : public ::testing::Test {
     test::CliOptions options;
     options.env = {"TMPDIR=" + tmp_.path().string()};
     options.timeout_s = 300 * kSlowdown;
-    server_ = std::make_unique<test::CliProcess>(args, options);
     const auto start = std::chrono::steady_clock::now();
+    server_ = std::make_unique<test::CliProcess>(args, options);
     while (std::chrono::steady_clock::now() - start < std::chrono::seconds(10 * kSlowdown)) {
-      if (auto r = client().Get("/api/health"); r && r->status == 200) return;
+      if (auto r = client().Get("/"); r && r->status == 200) {
+        startup_s_ =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        return;
+      }
       ASSERT_TRUE(server_->running()) << "the studio ended: " << server_->wait().err;
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
-    FAIL() << "the studio did not answer /api/health";
+    FAIL() << "the studio did not answer GET /";
   }
 
   httplib::Client client() const {
@@ -113,14 +118,20 @@ class Studio : public ::testing::Test {
   test::ScratchDir tmp_;
   test::ScratchDir work_;
   int port_ = 0;
+  double startup_s_ = 0;  // from starting the process to the first answer to GET /
   std::unique_ptr<test::CliProcess> server_;
 };
 
+// GET / is answered within a second of what any charanim command takes to start (the shared
+// libraries' loading, slow on a busy machine): the studio loads nothing before it listens.
 TEST_F(Studio, ServesThePageAndHealthWithNoExternalUrl) {
+  const double version_s = test::run_cli({"--version"}).seconds;
   start();
-  const auto started = std::chrono::steady_clock::now();
+  EXPECT_LT(startup_s_, version_s + 1.0 * kSlowdown)
+      << "charanim --version took " << version_s << " s";
+  std::printf("GET / answered %.2f s after the start (charanim --version: %.2f s)\n", startup_s_,
+              version_s);
   auto page = client().Get("/");
-  EXPECT_LT(std::chrono::steady_clock::now() - started, std::chrono::seconds(1 * kSlowdown));
   ASSERT_TRUE(page);
   EXPECT_EQ(page->status, 200);
   EXPECT_EQ(page->get_header_value("Content-Type").rfind("text/html", 0), 0u);
@@ -194,10 +205,12 @@ TEST_F(Studio, BadInputsGiveA4xxJsonErrorEach) {
     EXPECT_EQ(r->status, 400) << f.name << ": " << r->body.substr(0, 200);
     EXPECT_TRUE(is_json_error(r)) << f.name << ": " << r->body.substr(0, 200);
   }
-  // Fields: no picture, a format charanim does not export, a config naming a server file.
+  // Fields: no picture, a format charanim does not export, a config naming a server file, a
+  // memory budget over the machine's.
   httplib::MultipartFormDataItems none = {{"format", "gif", "", ""}};
   for (const auto& items : {none, upload(good, "good.png", "", "bmp"),
-                            upload(good, "good.png", R"({"flow_out": "/tmp/x.flo"})")}) {
+                            upload(good, "good.png", R"({"flow_out": "/tmp/x.flo"})"),
+                            upload(good, "good.png", R"({"memory": {"max_mb": 1000000000}})")}) {
     auto r = client().Post("/api/animate", items);
     ASSERT_TRUE(r);
     EXPECT_EQ(r->status, 400) << r->body;
