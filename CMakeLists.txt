@@ -18,6 +18,7 @@ option(CHARANIM_BUILD_TOOLS "Build the evaluation tools under tools/" ${PROJECT_
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(CharanimDependencies)
 include(CharanimSanitizers)  # CHARANIM_SANITIZE, CHARANIM_FUZZ: before any target
+include(CharanimPython)  # CHARANIM_PYTHON: pybind11, Python 3 and numpy found
 
 add_library(charanim STATIC)
 add_library(charanim::charanim ALIAS charanim)
@@ -40,6 +41,9 @@ add_subdirectory(src)
 
 if(CHARANIM_BUILD_APPS)
   add_subdirectory(apps/charanim)
+endif()
+if(CHARANIM_PYTHON_FOUND)
+  add_subdirectory(python)  # the Python module, into build/python/
 endif()
 if(CHARANIM_BUILD_TESTS)
   enable_testing()

@@ -66,3 +66,8 @@ if(Python3_Interpreter_FOUND)
            COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check_config_fields.py
                    --docs $<TARGET_FILE:charanim_cli>)
 endif()
+
+# The Python module's pytest suite (tests/python/).
+if(TARGET charanim_python)
+  add_subdirectory(python)
+endif()

@@ -13,6 +13,7 @@
 #include "charanim/io/atomic_file.hpp"
 #include "charanim/core/options.hpp"
 #include "charanim/pipeline/config.hpp"
+#include "charanim/pipeline/extract_report.hpp"
 #include "charanim/pipeline/face_reader.hpp"
 #include "charanim/version.hpp"
 #include "shared_flags.hpp"
@@ -74,55 +75,6 @@ cv::Mat read_hint_mask(const std::string& path, const ReadOptions& read) {
   return grey;
 }
 
-namespace {
-
-// The faces the extraction was given: their boxes (best first), and why none were read.
-nlohmann::json faces_json(FaceReader& faces, const Image& image) {
-  nlohmann::json boxes = nlohmann::json::array();
-  if (faces.tried())
-    for (const Face& f : faces.faces(image.bgr))
-      boxes.push_back({f.box.x, f.box.y, f.box.width, f.box.height});
-  return {{"read", faces.tried()},
-          {"boxes", boxes},
-          {"problem", faces.problem().empty() ? nlohmann::json(nullptr) : nlohmann::json(faces.problem())}};
-}
-
-nlohmann::json extract_report(const ExtractCli& cli, const Image& image, const Matte& matte,
-                              FaceReader& faces, double read_ms) {
-  const ExtractSummary& s = matte.summary;
-  auto rect = [](const cv::Rect& r) { return nlohmann::json::array({r.x, r.y, r.width, r.height}); };
-  // box_score is -inf when GrabCut kept too little to score: null in JSON.
-  nlohmann::json candidates = nlohmann::json::array();
-  for (const BoxCandidate& c : s.candidates)
-    candidates.push_back(
-        {{"kind", c.kind},
-         {"box", rect(c.box)},
-         {"score", std::isfinite(c.score) ? nlohmann::json(c.score) : nlohmann::json(nullptr)}});
-  nlohmann::json j = {
-      {"version", kVersion},
-      {"input", {{"path", cli.input}, {"width", image.width()}, {"height", image.height()}}},
-      {"source", matte.source},
-      {"box", rect(matte.box)},
-      {"working_box", rect(s.working_box)},
-      {"box_from", s.box_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.box_from)},
-      {"box_candidates", s.box_candidates},
-      {"candidates", candidates},
-      {"area", cv::countNonZero(matte.alpha >= 128)},
-      {"phases", s.phases},
-      {"regions", s.regions},
-      {"character_regions", s.character_regions},
-      {"timings_ms",
-       {{"read", read_ms},
-        {"regions", s.regions_ms},
-        {"grabcut", s.grabcut_ms},
-        {"refine", s.refine_ms},
-        {"extract", s.total_ms}}},
-      {"faces", faces_json(faces, image)}};
-  return j;
-}
-
-}  // namespace
-
 int run_extract(ExtractCli& cli) {
   ensure_not_same_file(cli.input, cli.output);
   if (!cli.overlay.empty()) {
@@ -156,7 +108,7 @@ int run_extract(ExtractCli& cli) {
   }();
   write_png(matte_file, matte.alpha);
   if (overlay_file) write_png(*overlay_file, extraction_overlay(image, matte));
-  if (report_file) report_file->write(extract_report(cli, image, matte, faces, read_ms).dump(2) + "\n");
+  if (report_file) report_file->write(extract_report_json(cli.input, image, matte, faces, read_ms));
   matte_file.commit();
   if (overlay_file) overlay_file->commit();
   if (report_file) report_file->commit();

@@ -15,6 +15,7 @@
 #include "charanim/render/quality.hpp"
 #include "charanim/version.hpp"
 #include "charanim/warp/fold_guard.hpp"
+#include "animate_prepared.hpp"
 #include "stopwatch.hpp"
 
 namespace charanim {
@@ -90,14 +91,16 @@ void measure_quality(const KeyPoses& poses, const DisplacementFields& fields,
 std::unique_ptr<AnimationWriter> open_writer(const fs::path& output, OutputFormat format,
                                              const AnimateOptions& options, cv::Size size,
                                              bool transparent, int frames,
-                                             const FrameRenderer& renderer) {
+                                             const FrameRenderer& renderer,
+                                             const WriterFactory& make_writer) {
   AnimationSpec spec;
   spec.size = size;
   spec.fps = options.schedule.effective_fps();
   spec.loop_count = options.schedule.loop_count();
   spec.transparent = transparent;
   spec.frames = frames;
-  std::unique_ptr<AnimationWriter> writer = open_animation_writer(output, format, spec, options.writer);
+  std::unique_ptr<AnimationWriter> writer =
+      make_writer ? make_writer(spec) : open_animation_writer(output, format, spec, options.writer);
   if (format == OutputFormat::gif && options.writer.gif.palette == GifPalette::global) {
     // One palette for the whole GIF: sample both key poses and the half-way frame.
     for (double t : {0.0, 0.5, 1.0}) writer->add_palette_sample(renderer.render(t, t));
@@ -159,24 +162,23 @@ PartOptions part_from_argument(const std::string& value, const ReadOptions& read
   return part;
 }
 
-AnimateReport animate_file(const fs::path& input, const fs::path& output,
-                           const AnimateOptions& options, Progress& progress) {
+AnimateReport animate_prepared(const std::string& input_name, const fs::path& output,
+                               const WriterFactory& make_writer, const AnimateOptions& options,
+                               Progress& progress, const PrepareStages& prepare) {
   ensure_valid(options);
-  ensure_not_same_file(input, output);
   PlateSpec plate_spec = parse_plate(options.background.plate);
-  const OutputFormat format = output_format(output, options, plate_spec);
+  // A writer of the caller's gets the frames the PNG frames would be.
+  const OutputFormat format =
+      make_writer ? OutputFormat::png : output_format(output, options, plate_spec);
 
   AnimateReport report;
   report.version = kVersion;
-  report.input_path = input.string();
+  report.input_path = input_name;
   Stopwatch total;
-  const Preparation prep = prepare_poses(input, output, options, progress, report);
+  const Preparation prep = prepare(report);
   report.orientation = prep.image.orientation;
   const DisplacementFields fields = make_fields(prep, options, options.warp, progress, report);
-  if (!options.flow_out.empty()) {
-    ensure_not_same_file(input, options.flow_out);
-    ensure_not_same_file(options.flow_out, output);
-  }
+  if (!options.flow_out.empty()) ensure_not_same_file(options.flow_out, output);
 
   if (keeps_own_transparency(prep, plate_spec, format)) plate_spec.kind = PlateKind::transparent;
   const cv::Mat plate = background_plate(prep, output, options, plate_spec);
@@ -186,7 +188,7 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
 
   const std::unique_ptr<AnimationWriter> writer = open_writer(
       output, format, options, prep.image.size(), plate_spec.kind == PlateKind::transparent,
-      static_cast<int>(times.size()), renderer);
+      static_cast<int>(times.size()), renderer, make_writer);
   render_frames(renderer, times, *writer, progress, report);
   if (!options.flow_out.empty()) write_flow_atomically(options.flow_out, fields.d_ab);
   report.frames = static_cast<int>(times.size());
@@ -194,6 +196,17 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
   report_output(output, format, *writer, report);
   report.timings_ms.total = total.lap_ms();
   return report;
+}
+
+AnimateReport animate_file(const fs::path& input, const fs::path& output,
+                           const AnimateOptions& options, Progress& progress) {
+  ensure_valid(options);
+  ensure_not_same_file(input, output);
+  if (!options.flow_out.empty()) ensure_not_same_file(input, options.flow_out);
+  return animate_prepared(input.string(), output, {}, options, progress,
+                          [&](AnimateReport& report) {
+                            return prepare_poses(input, output, options, progress, report);
+                          });
 }
 
 }  // namespace charanim

@@ -111,9 +111,9 @@ std::optional<std::int64_t> available_memory_bytes() {
 }
 
 void check_memory_budget(const fs::path& input, const fs::path& output, cv::Size size,
-                         const AnimateOptions& options) {
+                         const AnimateOptions& options, std::int64_t kept_frame_bytes) {
   ensure_valid(options.memory);
-  const std::int64_t needed = estimate_animate_bytes(size, options, output);
+  const std::int64_t needed = estimate_animate_bytes(size, options, output) + kept_frame_bytes;
   const bool given = options.memory.max_mb > 0;
   const std::optional<std::int64_t> budget =
       given ? std::optional<std::int64_t>(options.memory.max_mb * kMiB) : available_memory_bytes();
@@ -124,7 +124,8 @@ void check_memory_budget(const fs::path& input, const fs::path& output, cv::Size
                   " of memory to animate, more than the " + mib(*budget) +
                   (given ? " allowed by --max-memory" : " available (see --max-memory)") +
                   "; use a smaller picture" +
-                  (options.writer.sprite_sheet.empty() ? "" : " or fewer frames in the sprite sheet"));
+                  (options.writer.sprite_sheet.empty() ? "" : " or fewer frames in the sprite sheet") +
+                  (kept_frame_bytes > 0 ? " or fewer frames" : ""));
 }
 
 }  // namespace charanim

@@ -121,17 +121,14 @@ void corresponding_poses(Preparation& prep, const fs::path& output, const Animat
 
 }  // namespace
 
-Preparation prepare_poses(const fs::path& input, const fs::path& output,
-                          const AnimateOptions& options, Progress& progress,
-                          AnimateReport& report) {
+namespace {
+
+// The shared stages from the picture on; `lap` has run since the job started.
+Preparation prepare_read_poses(Image image, FaceReader& faces, const fs::path& output,
+                               const AnimateOptions& options, Progress& progress,
+                               AnimateReport& report, Stopwatch& lap) {
   Preparation prep;
-  Stopwatch lap;
-  // The face model loads while the picture is read and the character extracted (which asks for
-  // the faces once its regions are found).
-  FaceReader faces(options.face);
-  if (poses_read_faces(options)) faces.start();
-  prep.image = read_image(input, options.read);
-  check_memory_budget(input, output, prep.image.size(), options);  // before the big allocations
+  prep.image = std::move(image);
   report.width = prep.image.width();
   report.height = prep.image.height();
   if (extraction_reads_faces(prep.image)) faces.start();
@@ -156,6 +153,29 @@ Preparation prepare_poses(const fs::path& input, const fs::path& output,
   report.anchors = static_cast<int>(prep.anchors.size());
   report.timings_ms.correspond = lap.lap_ms();
   return prep;
+}
+
+}  // namespace
+
+Preparation prepare_poses(const fs::path& input, const fs::path& output,
+                          const AnimateOptions& options, Progress& progress,
+                          AnimateReport& report) {
+  Stopwatch lap;
+  // The face model loads while the picture is read and the character extracted (which asks for
+  // the faces once its regions are found).
+  FaceReader faces(options.face);
+  if (poses_read_faces(options)) faces.start();
+  Image image = read_image(input, options.read);
+  check_memory_budget(input, output, image.size(), options);  // before the big allocations
+  return prepare_read_poses(std::move(image), faces, output, options, progress, report, lap);
+}
+
+Preparation prepare_poses(Image image, const fs::path& output, const AnimateOptions& options,
+                          Progress& progress, AnimateReport& report) {
+  Stopwatch lap;
+  FaceReader faces(options.face);
+  if (poses_read_faces(options)) faces.start();
+  return prepare_read_poses(std::move(image), faces, output, options, progress, report, lap);
 }
 
 }  // namespace charanim

@@ -36,10 +36,12 @@ std::int64_t estimate_animate_bytes(cv::Size size, const AnimateOptions& options
 // nullopt when neither can be read.
 std::optional<std::int64_t> available_memory_bytes();
 
-// Throws Error(input) naming `input` when estimate_animate_bytes() is over the budget:
-// options.memory.max_mb when set, else available_memory_bytes() (no check when unknown).
-// Throws Error(usage) for invalid options.memory.
+// Throws Error(input) naming `input` when estimate_animate_bytes() plus `kept_frame_bytes` (the
+// frames a caller keeps in memory) is over the budget: options.memory.max_mb when set, else
+// available_memory_bytes() (no check when unknown). Throws Error(usage) for invalid
+// options.memory.
 void check_memory_budget(const std::filesystem::path& input, const std::filesystem::path& output,
-                         cv::Size size, const AnimateOptions& options);
+                         cv::Size size, const AnimateOptions& options,
+                         std::int64_t kept_frame_bytes = 0);
 
 }  // namespace charanim

@@ -25,4 +25,8 @@ struct Preparation {
 Preparation prepare_poses(const std::filesystem::path& input, const std::filesystem::path& output,
                           const AnimateOptions& options, Progress& progress, AnimateReport& report);
 
+// The same from a picture already read (a picture in memory); no memory budget is checked here.
+Preparation prepare_poses(Image image, const std::filesystem::path& output,
+                          const AnimateOptions& options, Progress& progress, AnimateReport& report);
+
 }  // namespace charanim
