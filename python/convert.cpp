@@ -53,7 +53,8 @@ int image_channels(const py::array& a) {
 }
 
 [[noreturn]] void bad_config(const std::string& where, const std::string& what) {
-  throw Error(ErrorCode::usage, where.empty() ? "config: " + what : "config: '" + where + "' " + what);
+  throw Error(ErrorCode::usage,
+              where.empty() ? "config: " + what : "config: '" + where + "' " + what);
 }
 
 json config_value(const py::handle& value, const std::string& where, int depth);
@@ -74,7 +75,8 @@ json config_integer(const py::handle& value, const std::string& where) {
 json config_number(const py::handle& value, const std::string& where) {
   const double v = PyFloat_AsDouble(value.ptr());
   if (v == -1.0 && PyErr_Occurred()) throw py::error_already_set();
-  if (!std::isfinite(v)) bad_config(where, "must be a finite number, got " + std::string(py::repr(value)));
+  if (!std::isfinite(v))
+    bad_config(where, "must be a finite number, got " + std::string(py::repr(value)));
   return v;
 }
 
@@ -124,8 +126,8 @@ Image image_from_array(const py::handle& array) {
   // A C-contiguous copy only when the array is not (a view, a slice).
   const auto dense = py::array_t<std::uint8_t, py::array::c_style>::ensure(a);
   if (!dense) throw py::error_already_set();
-  const cv::Mat pixels(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)),
-                       CV_8UC(channels), const_cast<std::uint8_t*>(dense.data()));
+  const cv::Mat pixels(static_cast<int>(a.shape(0)), static_cast<int>(a.shape(1)), CV_8UC(channels),
+                       const_cast<std::uint8_t*>(dense.data()));
   Image image;
   switch (channels) {
     case 1:
@@ -145,10 +147,13 @@ py::array array_from_mat(cv::Mat mat) {
   CHARANIM_ASSERT(mat.depth() == CV_8U && !mat.empty());
   auto* owner = new cv::Mat(std::move(mat));
   const py::capsule base(owner, [](void* p) { delete static_cast<cv::Mat*>(p); });
-  const auto rows = static_cast<py::ssize_t>(owner->rows), cols = static_cast<py::ssize_t>(owner->cols);
+  const auto rows = static_cast<py::ssize_t>(owner->rows),
+             cols = static_cast<py::ssize_t>(owner->cols);
   const auto step = static_cast<py::ssize_t>(owner->step[0]);
   const auto channels = static_cast<py::ssize_t>(owner->channels());
-  if (channels == 1) return py::array(py::dtype::of<std::uint8_t>(), {rows, cols}, {step, py::ssize_t{1}}, owner->data, base);
+  if (channels == 1)
+    return py::array(py::dtype::of<std::uint8_t>(), {rows, cols}, {step, py::ssize_t{1}},
+                     owner->data, base);
   return py::array(py::dtype::of<std::uint8_t>(), {rows, cols, channels},
                    {step, channels, py::ssize_t{1}}, owner->data, base);
 }
@@ -160,8 +165,8 @@ py::array array_from_image(const Image& image) {
 std::string config_json(const py::handle& config) {
   if (config.is_none()) return "{}";
   if (!PyDict_Check(config.ptr())) {
-    throw Error(ErrorCode::usage, "config: must be a dict of --save-config's keys, got a " +
-                                      type_name(config));
+    throw Error(ErrorCode::usage,
+                "config: must be a dict of --save-config's keys, got a " + type_name(config));
   }
   return config_object(config, "", 0).dump();
 }

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include <opencv2/imgproc.hpp>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+#include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
 #include "charanim/core/options.hpp"
@@ -41,8 +41,8 @@ ErrorClasses errors;  // the module's own references: it is loaded once per proc
 
 PyObject* add_error_class(py::module_& m, const char* name, PyObject* base, ErrorCode code,
                           const char* doc) {
-  PyObject* cls = PyErr_NewExceptionWithDoc((std::string("charanim.") + name).c_str(), doc, base,
-                                            nullptr);
+  PyObject* cls =
+      PyErr_NewExceptionWithDoc((std::string("charanim.") + name).c_str(), doc, base, nullptr);
   if (!cls) throw py::error_already_set();
   py::handle(cls).attr("exit_code") = static_cast<int>(code);
   m.add_object(name, py::handle(cls));
@@ -70,9 +70,9 @@ void register_errors(py::module_& m) {
                                  "A bad option or value (the CLI's exit code 2).");
   errors.input = add_error_class(m, "InputError", errors.base, ErrorCode::input,
                                  "An unusable picture or file (the CLI's exit code 3).");
-  errors.nothing = add_error_class(m, "NoCharacterError", errors.base,
-                                   ErrorCode::nothing_to_animate,
-                                   "No character found, nothing moves (the CLI's exit code 4).");
+  errors.nothing =
+      add_error_class(m, "NoCharacterError", errors.base, ErrorCode::nothing_to_animate,
+                      "No character found, nothing moves (the CLI's exit code 4).");
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -166,8 +166,8 @@ py::array read_picture(const py::handle& path, std::int64_t max_pixels) {
 
 py::tuple extract(const py::handle& array, const py::handle& config) {
   const AnimateOptions options = options_from(config);
-  if (auto problem = first_problem({options.read.validate(), options.extract.validate(),
-                                    options.face.validate()}))
+  if (auto problem = first_problem(
+          {options.read.validate(), options.extract.validate(), options.face.validate()}))
     throw Error(ErrorCode::usage, *problem);
   const Image image = image_from_array(array);
   check_image(image, options.read);
@@ -228,7 +228,8 @@ py::object animate(const py::handle& array, const py::handle& config, const py::
   std::optional<fs::path> file;
   if (!output.is_none())
     file = py::str(py::module_::import("os").attr("fspath")(output)).cast<std::string>();
-  CallableProgress calls(progress.is_none() ? py::object() : py::reinterpret_borrow<py::object>(progress));
+  CallableProgress calls(progress.is_none() ? py::object()
+                                            : py::reinterpret_borrow<py::object>(progress));
   std::vector<cv::Mat> frames;
   AnimateReport report;
   {
@@ -237,8 +238,8 @@ py::object animate(const py::handle& array, const py::handle& config, const py::
     if (file) {
       report = animate_image(image, *file, options, calls);
     } else {
-      report = animate_image(image, [&frames](const cv::Mat& f) { frames.push_back(f); }, options,
-                             calls);
+      report = animate_image(
+          image, [&frames](const cv::Mat& f) { frames.push_back(f); }, options, calls);
     }
   }
   calls.raise_if_failed();

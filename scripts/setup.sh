@@ -17,6 +17,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   imagemagick time
   clang libclang-rt-14-dev llvm  # sanitizer and fuzz builds: clang, libFuzzer + ASan/UBSan runtimes, llvm-symbolizer
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-opencv  # the Python module, its pytest suite, cv2 for examples/python
 )
 
 missing=()

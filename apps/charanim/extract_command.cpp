@@ -1,11 +1,9 @@
 #include "extract_command.hpp"
 
 #include <chrono>
-#include <cmath>
 #include <iostream>
 #include <optional>
 
-#include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "charanim/core/error.hpp"
@@ -15,7 +13,6 @@
 #include "charanim/pipeline/config.hpp"
 #include "charanim/pipeline/extract_report.hpp"
 #include "charanim/pipeline/face_reader.hpp"
-#include "charanim/version.hpp"
 #include "shared_flags.hpp"
 
 namespace charanim::cli {

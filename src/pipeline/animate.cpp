@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
+#include "animate_prepared.hpp"
 #include "charanim/core/error.hpp"
 #include "charanim/core/options.hpp"
 #include "charanim/io/atomic_file.hpp"
@@ -15,7 +16,6 @@
 #include "charanim/render/quality.hpp"
 #include "charanim/version.hpp"
 #include "charanim/warp/fold_guard.hpp"
-#include "animate_prepared.hpp"
 #include "stopwatch.hpp"
 
 namespace charanim {

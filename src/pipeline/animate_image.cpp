@@ -5,12 +5,12 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "animate_prepared.hpp"
 #include "charanim/core/error.hpp"
 #include "charanim/core/options.hpp"
 #include "charanim/io/atomic_file.hpp"
 #include "charanim/pipeline/prepare.hpp"
 #include "charanim/render/background.hpp"
-#include "animate_prepared.hpp"
 
 namespace charanim {
 namespace fs = std::filesystem;
@@ -45,8 +45,8 @@ class SinkWriter final : public AnimationWriter {
 
 // The bytes of every frame the sink keeps (four channels wherever alpha may be kept).
 std::int64_t kept_frame_bytes(const Image& image, const AnimateOptions& options) {
-  const bool alpha = image.has_alpha() ||
-                     parse_plate(options.background.plate).kind == PlateKind::transparent;
+  const bool alpha =
+      image.has_alpha() || parse_plate(options.background.plate).kind == PlateKind::transparent;
   return std::int64_t{options.schedule.frames} * image.width() * image.height() * (alpha ? 4 : 3);
 }
 
@@ -83,12 +83,10 @@ AnimateReport animate_image(const Image& image, const FrameSink& sink,
   const WriterFactory writer = [&sink](const AnimationSpec& spec) {
     return std::make_unique<SinkWriter>(spec, sink);
   };
-  AnimateReport report = animate_prepared(
-      "", {}, writer, options, progress, [&](AnimateReport& r) {
-        check_memory_budget(kPictureName, {}, image.size(), options,
-                            kept_frame_bytes(image, options));
-        return prepare_poses(image, {}, options, progress, r);
-      });
+  AnimateReport report = animate_prepared("", {}, writer, options, progress, [&](AnimateReport& r) {
+    check_memory_budget(kPictureName, {}, image.size(), options, kept_frame_bytes(image, options));
+    return prepare_poses(image, {}, options, progress, r);
+  });
   report.output_format = "frames";
   return report;
 }

@@ -18,9 +18,10 @@ using WriterFactory = std::function<std::unique_ptr<AnimationWriter>(const Anima
 // the report.
 using PrepareStages = std::function<Preparation(AnimateReport&)>;
 
-// Checks the options, runs `prepare`, fits, renders and pushes the frames into the writer
-// `make_writer` opens (empty: `output` in its format, as PNG frames otherwise). `input_name` is
-// the report's input path. Throws charanim::Error.
+// Checks the options, runs `prepare`, fits and renders. The frames go to the writer `make_writer`
+// opens, as they would go to PNG frames (the plate's transparency decided as for PNG), or, with
+// no factory, into `output` in its format. `input_name` is the report's input path. Throws
+// charanim::Error.
 AnimateReport animate_prepared(const std::string& input_name, const std::filesystem::path& output,
                                const WriterFactory& make_writer, const AnimateOptions& options,
                                Progress& progress, const PrepareStages& prepare);

@@ -22,7 +22,8 @@ nlohmann::json faces_json(FaceReader& faces, const Image& image) {
       boxes.push_back({f.box.x, f.box.y, f.box.width, f.box.height});
   return {{"read", faces.tried()},
           {"boxes", boxes},
-          {"problem", faces.problem().empty() ? nlohmann::json(nullptr) : nlohmann::json(faces.problem())}};
+          {"problem",
+           faces.problem().empty() ? nlohmann::json(nullptr) : nlohmann::json(faces.problem())}};
 }
 
 }  // namespace

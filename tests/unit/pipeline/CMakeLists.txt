@@ -1,1 +1,1 @@
-target_sources(charanim_tests PRIVATE config_test.cpp memory_budget_test.cpp schedule_test.cpp)
+target_sources(charanim_tests PRIVATE animate_image_test.cpp config_test.cpp memory_budget_test.cpp schedule_test.cpp)
