@@ -6,6 +6,7 @@
 #include <exception>
 #include <filesystem>
 #include <mutex>
+#include <new>
 #include <optional>
 #include <string>
 #include <vector>
@@ -73,13 +74,22 @@ void register_errors(py::module_& m) {
   errors.nothing =
       add_error_class(m, "NoCharacterError", errors.base, ErrorCode::nothing_to_animate,
                       "No character found, nothing moves (the CLI's exit code 4).");
+  // As the CLI's main() maps them; Python's own errors and MemoryError are left to pybind11.
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
+    } catch (const py::error_already_set&) {
+      throw;
+    } catch (const py::builtin_exception&) {
+      throw;
+    } catch (const std::bad_alloc&) {
+      throw;
     } catch (const Error& e) {
       PyErr_SetString(error_class(e.code()), e.what());
     } catch (const cv::Exception& e) {
       PyErr_SetString(errors.base, (std::string("internal error (OpenCV): ") + e.what()).c_str());
+    } catch (const std::exception& e) {
+      PyErr_SetString(errors.base, (std::string("internal error: ") + e.what()).c_str());
     }
   });
 }
