@@ -18,6 +18,7 @@ packages=(
   imagemagick time
   libcpp-httplib-dev chromium chromium-driver python3-selenium  # charanim studio: its HTTP server; its real-browser test
   clang libclang-rt-14-dev llvm  # sanitizer and fuzz builds: clang, libFuzzer + ASan/UBSan runtimes, llvm-symbolizer
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-opencv  # the Python module, its pytest suite, cv2 for examples/python
 )
 
 missing=()
