@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <filesystem>
+#include <future>
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
@@ -172,15 +173,17 @@ AnimateReport animate_file(const fs::path& input, const fs::path& output,
   Stopwatch total;
   const Preparation prep = prepare_poses(input, output, options, progress, report);
   report.orientation = prep.image.orientation;
+  if (keeps_own_transparency(prep, plate_spec, format)) plate_spec.kind = PlateKind::transparent;
+  // The plate needs only the picture and its matte: it is filled while the fields are fitted.
+  std::future<cv::Mat> plate = std::async(std::launch::async, background_plate, std::cref(prep),
+                                          std::cref(output), std::cref(options), plate_spec);
   const DisplacementFields fields = make_fields(prep, options, options.warp, progress, report);
   if (!options.flow_out.empty()) {
     ensure_not_same_file(input, options.flow_out);
     ensure_not_same_file(options.flow_out, output);
   }
 
-  if (keeps_own_transparency(prep, plate_spec, format)) plate_spec.kind = PlateKind::transparent;
-  const cv::Mat plate = background_plate(prep, output, options, plate_spec);
-  const FrameRenderer renderer(prep.poses, fields.d_ab, fields.d_ba, plate, options.inverse);
+  const FrameRenderer renderer(prep.poses, fields.d_ab, fields.d_ba, plate.get(), options.inverse);
   const std::vector<double> times = schedule_times(options.schedule);
   measure_quality(prep.poses, fields, renderer, times, report);
 

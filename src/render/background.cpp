@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <future>
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/photo.hpp>
@@ -135,25 +136,30 @@ cv::Mat inpaint_background(const cv::Mat& bgr, const cv::Mat& alpha, const Backg
   // the first one too. The exemplar fill only where the character is opaque, away from its
   // edge: hidden until the character moves off it, and then texture (rock, grass, hair) rather
   // than a smooth smear; patches copied from elsewhere would stand out as a seam in the band.
-  cv::Mat fill = filled_at(bgr, hole, kDiffusionSize, false);
+  // The two fills are independent: the exemplar one is found on a thread of its own meanwhile.
+  cv::Mat core;
+  std::future<cv::Mat> exemplar;
   if (o.fill == "exemplar") {
-    cv::Mat core;
     cv::erode(alpha == 255, core, cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k}));
-    if (cv::countNonZero(core) > 0) {
-      const cv::Mat patches = filled_at(bgr, hole, kExemplarSize, true);
-      cv::Mat core_weight;  // 0 … 1: how much of the exemplar fill
-      core.convertTo(core_weight, CV_32F, 1.0 / 255.0);
-      cv::GaussianBlur(core_weight, core_weight, cv::Size(k, k), 0);
-      core_weight.setTo(0, alpha != 255);
-      for (int y = 0; y < bgr.rows; ++y) {
-        const float* w = core_weight.ptr<float>(y);
-        const cv::Vec3b* p = patches.ptr<cv::Vec3b>(y);
-        cv::Vec3b* f = fill.ptr<cv::Vec3b>(y);
-        for (int x = 0; x < bgr.cols; ++x) {
-          if (w[x] <= 0) continue;
-          for (int c = 0; c < 3; ++c)
-            f[x][c] = cv::saturate_cast<std::uint8_t>(f[x][c] * (1 - w[x]) + p[x][c] * w[x]);
-        }
+    if (cv::countNonZero(core) > 0)
+      exemplar = std::async(std::launch::async, filled_at, std::cref(bgr), std::cref(hole),
+                            kExemplarSize, true);
+  }
+  cv::Mat fill = filled_at(bgr, hole, kDiffusionSize, false);
+  if (exemplar.valid()) {
+    const cv::Mat patches = exemplar.get();
+    cv::Mat core_weight;  // 0 … 1: how much of the exemplar fill
+    core.convertTo(core_weight, CV_32F, 1.0 / 255.0);
+    cv::GaussianBlur(core_weight, core_weight, cv::Size(k, k), 0);
+    core_weight.setTo(0, alpha != 255);
+    for (int y = 0; y < bgr.rows; ++y) {
+      const float* w = core_weight.ptr<float>(y);
+      const cv::Vec3b* p = patches.ptr<cv::Vec3b>(y);
+      cv::Vec3b* f = fill.ptr<cv::Vec3b>(y);
+      for (int x = 0; x < bgr.cols; ++x) {
+        if (w[x] <= 0) continue;
+        for (int c = 0; c < 3; ++c)
+          f[x][c] = cv::saturate_cast<std::uint8_t>(f[x][c] * (1 - w[x]) + p[x][c] * w[x]);
       }
     }
   }
