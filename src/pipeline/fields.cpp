@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <future>
 
 #include "charanim/regression/erbf.hpp"
 #include "charanim/regression/loess.hpp"
@@ -76,10 +77,14 @@ DisplacementFields make_fields(const Preparation& prep, const AnimateOptions& op
   auto start = std::chrono::steady_clock::now();
   Shape ab, ba;
   {
+    // The two directions are independent fits: the backward one on a thread of its own.
     ProgressStage stage(progress, "fit", 2);
+    const Anchors reversed = anchors.reversed();
+    std::future<Shape> backward = std::async(std::launch::async, fit_shape, std::cref(reversed),
+                                             std::cref(options), kind, size);
     ab = fit_shape(anchors, options, kind, size);
     stage.step(1);
-    ba = fit_shape(anchors.reversed(), options, kind, size);
+    ba = backward.get();
     stage.step(2);
   }
   report.fit_forward = ab.report;
@@ -97,20 +102,26 @@ DisplacementFields make_fields(const Preparation& prep, const AnimateOptions& op
       const cv::Rect part_ba = poses.part.box | bounding_box(anchors.to, size);
       const bool targets = options.loess.anchor_targets;
       LoessSummary sa, sb;
-      fields.d_ab = loess_detail_field(fields.d_ab, anchors.from,
-                                       targets ? anchors.displacement() : ab.at_samples, part_ab,
-                                       options.loess, &sa);
+      const Eigen::MatrixX2d moved_ab = targets ? anchors.displacement() : ab.at_samples;
+      const Eigen::MatrixX2d moved_ba =
+          targets ? Eigen::MatrixX2d(-anchors.displacement()) : ba.at_samples;
+      std::future<cv::Mat> backward =
+          std::async(std::launch::async, loess_detail_field, std::cref(fields.d_ba),
+                     std::cref(anchors.to), std::cref(moved_ba), part_ba, std::cref(options.loess), &sb);
+      fields.d_ab = loess_detail_field(fields.d_ab, anchors.from, moved_ab, part_ab, options.loess, &sa);
       stage.step(1);
-      fields.d_ba = loess_detail_field(fields.d_ba, anchors.to,
-                                       targets ? Eigen::MatrixX2d(-anchors.displacement()) : ba.at_samples,
-                                       part_ba, options.loess, &sb);
+      fields.d_ba = backward.get();
       report.detail_ab = detail_report(sa);
       report.detail_ba = detail_report(sb);
     }
     // Fold prevention at the source: bound the gradient where a field would fold inside the
     // character (locally; globally only as the last resort).
+    const cv::Mat inside_b = poses.b.alpha > 0;
+    std::future<FoldRepair> folds_ba = std::async(std::launch::async, repair_folds,
+                                                  std::ref(fields.d_ba), std::cref(inside_b),
+                                                  std::cref(options.folds));
     report.folds_ab = fold_report(repair_folds(fields.d_ab, poses.a.alpha > 0, options.folds));
-    report.folds_ba = fold_report(repair_folds(fields.d_ba, poses.b.alpha > 0, options.folds));
+    report.folds_ba = fold_report(folds_ba.get());
     stage.step(2);
   }
   report.timings_ms.detail = ms_since(start);
