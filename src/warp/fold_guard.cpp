@@ -90,6 +90,23 @@ double min_inside(const cv::Mat& values, const cv::Mat& inside) {
   return lo;
 }
 
+// `r` pixels more on every side of `box`, clipped to the picture; empty for an empty box.
+cv::Rect grown_box(const cv::Rect& box, int r, cv::Size size) {
+  if (box.empty()) return {};
+  return cv::Rect(box.x - r, box.y - r, box.width + 2 * r, box.height + 2 * r) &
+         cv::Rect(0, 0, size.width, size.height);
+}
+
+// `mask` dilated by OpenCV's elliptic element of radius r, over the box of its non-zero pixels
+// grown by r only (the same pixels as over the whole picture, at the cost of that box).
+void dilate_near(cv::Mat& mask, int r) {
+  const cv::Rect near = grown_box(cv::boundingRect(mask), r, mask.size());
+  if (near.empty()) return;
+  cv::Mat part = mask(near);
+  cv::dilate(part, part, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * r + 1, 2 * r + 1}),
+             cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+}
+
 }  // namespace
 
 std::optional<std::string> FoldRepairOptions::validate() const {
@@ -112,7 +129,7 @@ FoldRepair repair_folds(cv::Mat& d, const cv::Mat& inside, const FoldRepairOptio
     ++result.passes;
     // Grow the bad set by 2σ, feather it by σ: the weight of the smoothed field.
     const int grow = static_cast<int>(std::ceil(2 * sigma));
-    cv::dilate(bad, bad, cv::getStructuringElement(cv::MORPH_ELLIPSE, {2 * grow + 1, 2 * grow + 1}));
+    dilate_near(bad, grow);
     changed |= bad;
     const cv::Rect roi = cv::boundingRect(bad);
     const int pad = static_cast<int>(std::ceil(4 * sigma));
