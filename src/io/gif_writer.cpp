@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <future>
 #include <vector>
 
 #include <opencv2/imgproc.hpp>
@@ -21,21 +22,47 @@ constexpr int kQuantizeSpeed = 4;
 
 }  // namespace
 
+// One frame on its way to the file: the rectangle to write, remapped on a thread of its own
+// (frames are remapped in parallel, written in order).
+struct FrameJob {
+  cv::Rect box;
+  std::vector<std::uint8_t> rect;     // the changed rectangle, RGBA, contiguous
+  cv::Mat unchanged;                  // CV_8U over the rectangle, 255: keeps the previous colour
+  std::vector<std::uint8_t> indices;  // the rectangle, palette indices
+  std::vector<GifColorType> colours;  // a local colour table (per-frame palettes), else empty
+  int transparent_index = 0;
+  bool any_transparent = false;
+};
+
+// Frames in flight: one is remapped while the next is rendered and prepared.
+constexpr int kSlots = 2;
+
 struct GifWriter::State {
   GifFileType* gif = nullptr;
   liq_attr* attr = nullptr;
-  liq_histogram* histogram = nullptr;  // global palette: samples so far
-  liq_result* global = nullptr;        // global palette: the quantisation every frame remaps to
+  liq_attr* slot_attr[kSlots] = {nullptr, nullptr};  // a copy of attr per slot
+  liq_histogram* histogram[kSlots] = {nullptr, nullptr};  // global palette: samples so far
+  // Global palette: the quantisation every frame remaps to, one identical copy per slot (a
+  // remap writes into its liq_result, so two frames at once need two; a histogram is quantised
+  // once, so each copy has its own, of the same samples).
+  liq_result* global[kSlots] = {nullptr, nullptr};
   int global_count = 0;                // colours in the global palette (transparent index = this)
   bool started = false;
   cv::Mat previous;                    // previous frame, RGBA (source colours)
   cv::Mat rgba;                        // current frame, RGBA
-  std::vector<std::uint8_t> rect;      // the changed rectangle, RGBA, contiguous
-  std::vector<std::uint8_t> indices;   // the changed rectangle, palette indices
+  FrameJob jobs[kSlots];
+  std::future<void> remapping[kSlots];
+  int next = 0;                        // the slot of the next frame
   ~State() {
+    for (std::future<void>& f : remapping)
+      if (f.valid()) f.wait();
     if (gif) EGifCloseFile(gif, nullptr);
-    if (global) liq_result_destroy(global);
-    if (histogram) liq_histogram_destroy(histogram);
+    for (liq_result* g : global)
+      if (g) liq_result_destroy(g);
+    for (liq_histogram* h : histogram)
+      if (h) liq_histogram_destroy(h);
+    for (liq_attr* a : slot_attr)
+      if (a) liq_attr_destroy(a);
     if (attr) liq_attr_destroy(attr);
   }
 };
@@ -80,6 +107,98 @@ std::vector<GifColorType> colour_table(const liq_palette* palette) {
   return colours;
 }
 
+bool same_palette(const liq_palette& a, const liq_palette& b) {
+  return a.count == b.count && std::memcmp(a.entries, b.entries, a.count * sizeof(liq_color)) == 0;
+}
+
+// Adds an RGBA picture to `histogram` (created on first use).
+bool add_sample(liq_histogram*& histogram, liq_attr* attr, const cv::Mat& rgba) {
+  if (!histogram) histogram = liq_histogram_create(attr);
+  if (!histogram) return false;
+  liq_image* image = liq_image_create_rgba(attr, rgba.data, rgba.cols, rgba.rows, 0);
+  if (!image) return false;
+  const liq_error e = liq_histogram_add_image(histogram, attr, image);
+  liq_image_destroy(image);
+  return e == LIQ_OK;
+}
+
+bool quantize(liq_histogram* histogram, liq_attr* attr, double dithering, liq_result*& result) {
+  if (liq_histogram_quantize(histogram, attr, &result) != LIQ_OK) return false;
+  liq_set_dithering_level(result, static_cast<float>(dithering));
+  return true;
+}
+
+// The frame's rectangle to write (the pixels whose colour changed since `previous`, or the
+// whole frame) and which of its pixels keep the previous frame's colour; `rgba` is the frame.
+void prepare_frame(const cv::Mat& bgra, bool transparent, const cv::Mat& previous, cv::Mat& rgba,
+                   FrameJob& job) {
+  to_gif_rgba(bgra, rgba, transparent);
+  const bool differencing = !transparent && !previous.empty();
+  job.box = cv::Rect(0, 0, rgba.cols, rgba.rows);
+  job.unchanged.release();
+  if (differencing) {
+    cv::Mat diff;
+    cv::absdiff(rgba, previous, diff);
+    cv::Mat changed;
+    cv::transform(diff, changed, cv::Matx14f(1, 1, 1, 0));
+    changed = changed.reshape(1) > 0;
+    job.box = cv::boundingRect(changed);
+    if (job.box.area() == 0) job.box = cv::Rect(0, 0, 1, 1);  // nothing changed: one transparent pixel
+    job.unchanged = changed(job.box) == 0;
+  }
+  const int w = job.box.width, h = job.box.height;
+  job.rect.resize(4 * static_cast<std::size_t>(w) * h);
+  job.indices.resize(static_cast<std::size_t>(w) * h);
+  cv::Mat rect(h, w, CV_8UC4, job.rect.data());
+  rgba(job.box).copyTo(rect);
+}
+
+[[noreturn]] void fail_frame(const std::string& target, const std::string& what) {
+  throw Error(ErrorCode::input, "cannot write '" + target + "': " + what);
+}
+
+// The rectangle's palette indices: remapped to `global`, or to a palette of its own without
+// one; unchanged and transparent pixels become the transparent index. Runs on a thread of its
+// own: it touches only `job` and `global` (which no other frame uses meanwhile).
+void remap_frame(FrameJob& job, liq_attr* attr, liq_result* global, double dithering,
+                 const std::string& target) {
+  const int w = job.box.width, h = job.box.height;
+  liq_image* image = liq_image_create_rgba(attr, job.rect.data(), w, h, 0);
+  if (!image) fail_frame(target, "libimagequant could not take the frame");
+  liq_result* local = nullptr;
+  liq_result* result = global;
+  if (!result) {
+    if (liq_image_quantize(image, attr, &local) != LIQ_OK) {
+      liq_image_destroy(image);
+      fail_frame(target, "libimagequant could not quantize the frame");
+    }
+    liq_set_dithering_level(local, static_cast<float>(dithering));
+    result = local;
+  }
+  const liq_error remap =
+      liq_write_remapped_image(result, image, job.indices.data(), job.indices.size());
+  const liq_palette* palette = liq_get_palette(result);
+  job.transparent_index = static_cast<int>(palette->count);
+  job.colours.clear();
+  if (local) job.colours = colour_table(palette);
+  if (local) liq_result_destroy(local);
+  liq_image_destroy(image);
+  if (remap != LIQ_OK) fail_frame(target, "libimagequant could not remap the frame");
+
+  job.any_transparent = false;
+  for (int y = 0; y < h; ++y) {
+    std::uint8_t* idx = &job.indices[static_cast<std::size_t>(y) * w];
+    const std::uint8_t* px = &job.rect[4 * static_cast<std::size_t>(y) * w];
+    const std::uint8_t* keep = job.unchanged.empty() ? nullptr : job.unchanged.ptr<std::uint8_t>(y);
+    for (int x = 0; x < w; ++x) {
+      if ((keep && keep[x]) || px[4 * x + 3] == 0) {
+        idx[x] = static_cast<std::uint8_t>(job.transparent_index);
+        job.any_transparent = true;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 GifWriter::GifWriter(const std::filesystem::path& path, const AnimationSpec& spec,
@@ -97,6 +216,10 @@ GifWriter::GifWriter(const std::filesystem::path& path, const AnimationSpec& spe
   liq_set_speed(state_->attr, kQuantizeSpeed);
   liq_set_quality(state_->attr, 0, quality < 0 ? 90 : quality);
   liq_set_max_colors(state_->attr, 255);  // index 255 (or the first free one) is transparent
+  for (liq_attr*& a : state_->slot_attr) {
+    a = liq_attr_copy(state_->attr);
+    if (!a) fail(file_, "out of memory");
+  }
 }
 
 GifWriter::~GifWriter() = default;
@@ -104,27 +227,27 @@ GifWriter::~GifWriter() = default;
 void GifWriter::add_palette_sample(const cv::Mat& bgra) {
   CHARANIM_ASSERT(bgra.type() == CV_8UC4 && bgra.size() == spec_.size && !state_->started);
   if (options_.palette != GifPalette::global) return;
-  if (!state_->histogram) state_->histogram = liq_histogram_create(state_->attr);
   cv::Mat rgba;
   to_gif_rgba(bgra, rgba, spec_.transparent);
-  liq_image* image =
-      liq_image_create_rgba(state_->attr, rgba.data, rgba.cols, rgba.rows, 0);
-  if (!image) fail(file_, "libimagequant could not take a palette sample");
-  const liq_error e = liq_histogram_add_image(state_->histogram, state_->attr, image);
-  liq_image_destroy(image);
-  if (e != LIQ_OK) fail(file_, "libimagequant could not take a palette sample");
+  State& s = *state_;
+  std::future<bool> second = std::async(std::launch::async, add_sample, std::ref(s.histogram[1]),
+                                        s.slot_attr[1], std::cref(rgba));
+  const bool first = add_sample(s.histogram[0], s.slot_attr[0], rgba);
+  if (!second.get() || !first) fail(file_, "libimagequant could not take a palette sample");
 }
 
 void GifWriter::start() {
   GifFileType* gif = state_->gif;
   ColorMapObject* screen_map = nullptr;
   if (options_.palette == GifPalette::global) {
-    CHARANIM_ASSERT(state_->histogram != nullptr);
-    if (liq_histogram_quantize(state_->histogram, state_->attr, &state_->global) != LIQ_OK) {
-      fail(file_, "libimagequant could not build the palette");
-    }
-    liq_set_dithering_level(state_->global, static_cast<float>(options_.dithering));
-    const liq_palette* palette = liq_get_palette(state_->global);
+    State& s = *state_;
+    CHARANIM_ASSERT(s.histogram[0] != nullptr && s.histogram[1] != nullptr);
+    std::future<bool> second = std::async(std::launch::async, quantize, s.histogram[1],
+                                          s.slot_attr[1], options_.dithering, std::ref(s.global[1]));
+    const bool first = quantize(s.histogram[0], s.slot_attr[0], options_.dithering, s.global[0]);
+    if (!second.get() || !first) fail(file_, "libimagequant could not build the palette");
+    const liq_palette* palette = liq_get_palette(state_->global[0]);
+    CHARANIM_ASSERT(same_palette(*palette, *liq_get_palette(state_->global[1])));
     state_->global_count = static_cast<int>(palette->count);
     std::vector<GifColorType> colours = colour_table(palette);
     screen_map = GifMakeMapObject(static_cast<int>(colours.size()), colours.data());
@@ -155,64 +278,25 @@ void GifWriter::push(const cv::Mat& bgra) {
   CHARANIM_ASSERT(state_->gif != nullptr);
   State& s = *state_;
   if (!s.started) {
-    if (options_.palette == GifPalette::global && !s.histogram) add_palette_sample(bgra);
+    if (options_.palette == GifPalette::global && !s.histogram[0]) add_palette_sample(bgra);
     start();
   }
-  to_gif_rgba(bgra, s.rgba, spec_.transparent);
+  const int slot = s.next;
+  FrameJob& job = s.jobs[slot];
+  prepare_frame(bgra, spec_.transparent, s.previous, s.rgba, job);
+  if (!spec_.transparent) std::swap(s.previous, s.rgba);
+  s.remapping[slot] = std::async(std::launch::async, remap_frame, std::ref(job), s.slot_attr[slot],
+                                 s.global[slot], options_.dithering, file_.target().string());
+  s.next = (slot + 1) % kSlots;
+  write_frame(s.next);  // the oldest frame in flight, if any
+}
 
-  // The rectangle to write and which of its pixels keep the previous frame's colour.
-  const bool differencing = !spec_.transparent && !s.previous.empty();
-  cv::Rect box(0, 0, spec_.size.width, spec_.size.height);
-  cv::Mat unchanged;  // CV_8U over the whole frame, 255 where the colour did not change
-  if (differencing) {
-    cv::Mat diff;
-    cv::absdiff(s.rgba, s.previous, diff);
-    cv::Mat changed;
-    cv::transform(diff, changed, cv::Matx14f(1, 1, 1, 0));
-    changed = changed.reshape(1) > 0;
-    unchanged = changed == 0;
-    box = cv::boundingRect(changed);
-    if (box.area() == 0) box = cv::Rect(0, 0, 1, 1);  // nothing changed: one transparent pixel
-  }
-  const int w = box.width, h = box.height;
-  s.rect.resize(4 * static_cast<std::size_t>(w) * h);
-  s.indices.resize(static_cast<std::size_t>(w) * h);
-  cv::Mat rect(h, w, CV_8UC4, s.rect.data());
-  s.rgba(box).copyTo(rect);
-
-  liq_image* image = liq_image_create_rgba(s.attr, s.rect.data(), w, h, 0);
-  if (!image) fail(file_, "libimagequant could not take the frame");
-  liq_result* local = nullptr;
-  liq_result* result = s.global;
-  if (!result) {
-    if (liq_image_quantize(image, s.attr, &local) != LIQ_OK) {
-      liq_image_destroy(image);
-      fail(file_, "libimagequant could not quantize the frame");
-    }
-    liq_set_dithering_level(local, static_cast<float>(options_.dithering));
-    result = local;
-  }
-  const liq_error remap = liq_write_remapped_image(result, image, s.indices.data(), s.indices.size());
-  const liq_palette* palette = liq_get_palette(result);
-  const int transparent_index = static_cast<int>(palette->count);
-  std::vector<GifColorType> colours;
-  if (local) colours = colour_table(palette);
-  if (local) liq_result_destroy(local);
-  liq_image_destroy(image);
-  if (remap != LIQ_OK) fail(file_, "libimagequant could not remap the frame");
-
-  bool any_transparent = false;
-  for (int y = 0; y < h; ++y) {
-    std::uint8_t* idx = &s.indices[static_cast<std::size_t>(y) * w];
-    const cv::Vec4b* px = rect.ptr<cv::Vec4b>(y);
-    const std::uint8_t* keep = differencing ? unchanged.ptr<std::uint8_t>(box.y + y) + box.x : nullptr;
-    for (int x = 0; x < w; ++x) {
-      if ((keep && keep[x]) || px[x][3] == 0) {
-        idx[x] = static_cast<std::uint8_t>(transparent_index);
-        any_transparent = true;
-      }
-    }
-  }
+void GifWriter::write_frame(int slot) {
+  State& s = *state_;
+  if (!s.remapping[slot].valid()) return;
+  s.remapping[slot].get();
+  const FrameJob& job = s.jobs[slot];
+  const int w = job.box.width, h = job.box.height;
 
   // Frame delay in centiseconds; rounding is carried over so the mean rate matches fps exactly.
   elapsed_cs_ += 100.0 / spec_.fps;
@@ -222,31 +306,33 @@ void GifWriter::push(const cv::Mat& bgra) {
   gcb.DisposalMode = spec_.transparent ? DISPOSE_BACKGROUND : DISPOSE_DO_NOT;
   gcb.UserInputFlag = false;
   gcb.DelayTime = delay;
-  gcb.TransparentColor = any_transparent ? transparent_index : NO_TRANSPARENT_COLOR;
+  gcb.TransparentColor = job.any_transparent ? job.transparent_index : NO_TRANSPARENT_COLOR;
   GifByteType extension[4];
   EGifGCBToExtension(&gcb, extension);
 
   ColorMapObject* map = nullptr;
-  if (!colours.empty()) {
-    map = GifMakeMapObject(static_cast<int>(colours.size()), colours.data());
+  if (!job.colours.empty()) {
+    map = GifMakeMapObject(static_cast<int>(job.colours.size()), job.colours.data());
     if (!map) fail(file_, "out of memory");
   }
   GifFileType* gif = s.gif;
   const bool ok = EGifPutExtension(gif, GRAPHICS_EXT_FUNC_CODE, 4, extension) != GIF_ERROR &&
-                  EGifPutImageDesc(gif, box.x, box.y, w, h, false, map) != GIF_ERROR;
+                  EGifPutImageDesc(gif, job.box.x, job.box.y, w, h, false, map) != GIF_ERROR;
   if (map) GifFreeMapObject(map);
   if (!ok) fail(file_, gif_error(gif->Error));
   for (int y = 0; y < h; ++y) {
-    if (EGifPutLine(gif, &s.indices[static_cast<std::size_t>(y) * w], w) == GIF_ERROR) {
-      fail(file_, gif_error(gif->Error));
-    }
+    GifPixelType* line = const_cast<GifPixelType*>(&job.indices[static_cast<std::size_t>(y) * w]);
+    if (EGifPutLine(gif, line, w) == GIF_ERROR) fail(file_, gif_error(gif->Error));
   }
-  if (!spec_.transparent) std::swap(s.previous, s.rgba);
   ++frames_;
 }
 
 void GifWriter::finish() {
   CHARANIM_ASSERT(state_->gif != nullptr);
+  for (int k = 0; k < kSlots; ++k) {  // the frames still in flight, oldest first
+    write_frame(state_->next);
+    state_->next = (state_->next + 1) % kSlots;
+  }
   if (frames_ == 0) fail(file_, "no frames to write");
   int err = 0;
   GifFileType* gif = state_->gif;

@@ -12,6 +12,9 @@
 // Palettes: `global` builds one palette from the palette samples (or from the first frame when
 // there are none) and writes it as the global colour table; `per_frame` quantises each frame's
 // rectangle on its own and writes a local colour table.
+//
+// Frames are remapped to their palette on a thread of their own, the next frame's rendering
+// meanwhile, and written in order: push() returns before its frame is in the file.
 
 #include <filesystem>
 #include <memory>
@@ -35,6 +38,7 @@ class GifWriter final : public AnimationWriter {
  private:
   struct State;
   void start();  // writes the header once the global palette (if any) is known
+  void write_frame(int slot);  // waits for the frame in `slot` (if any) and writes it
   AnimationSpec spec_;
   GifOptions options_;
   AtomicFile file_;
