@@ -31,7 +31,8 @@ constexpr int kFrames = 24;
 // BGRA frames of the picture (or of noise when it is missing), each turned and slid further.
 const std::vector<cv::Mat>& frames() {
   static const std::vector<cv::Mat> f = [] {
-    cv::Mat bgr = cv::imread((fs::path(CHARANIM_SHARED_DATA) / kPicture).string(), cv::IMREAD_COLOR);
+    cv::Mat bgr =
+        cv::imread((fs::path(CHARANIM_SHARED_DATA) / kPicture).string(), cv::IMREAD_COLOR);
     if (bgr.empty()) {
       std::fprintf(stderr, "gif_benchmark: %s not found; using noise\n", kPicture);
       bgr.create(1120, 950, CV_8UC3);
@@ -72,7 +73,8 @@ double serial_remap_ms(const std::vector<cv::Mat>& rgba) {
     liq_write_remapped_image(result, image, indices.data(), indices.size());
     liq_image_destroy(image);
   }
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   liq_result_destroy(result);
   liq_histogram_destroy(hist);
   liq_attr_destroy(attr);
@@ -86,10 +88,12 @@ double writer_ms(const std::vector<cv::Mat>& bgra, const fs::path& out) {
   spec.frames = static_cast<int>(bgra.size());
   const auto start = std::chrono::steady_clock::now();
   const auto writer = charanim::open_animation_writer(out, charanim::OutputFormat::gif, spec);
-  for (std::size_t i : {std::size_t{0}, bgra.size() / 2, bgra.size() - 1}) writer->add_palette_sample(bgra[i]);
+  for (std::size_t i : {std::size_t{0}, bgra.size() / 2, bgra.size() - 1})
+    writer->add_palette_sample(bgra[i]);
   for (const cv::Mat& m : bgra) writer->push(m);
   writer->finish();
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
 }
 
 // The two alternately, file by file; the manual time is the writer's.

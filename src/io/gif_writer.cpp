@@ -40,7 +40,7 @@ constexpr int kSlots = 2;
 struct GifWriter::State {
   GifFileType* gif = nullptr;
   liq_attr* attr = nullptr;
-  liq_attr* slot_attr[kSlots] = {nullptr, nullptr};  // a copy of attr per slot
+  liq_attr* slot_attr[kSlots] = {nullptr, nullptr};       // a copy of attr per slot
   liq_histogram* histogram[kSlots] = {nullptr, nullptr};  // global palette: samples so far
   // Global palette: the quantisation every frame remaps to, one identical copy per slot (a
   // remap writes into its liq_result, so two frames at once need two; a histogram is quantised
@@ -52,7 +52,7 @@ struct GifWriter::State {
   cv::Mat rgba;                        // current frame, RGBA
   FrameJob jobs[kSlots];
   std::future<void> remapping[kSlots];
-  int next = 0;                        // the slot of the next frame
+  int next = 0;  // the slot of the next frame
   ~State() {
     for (std::future<void>& f : remapping)
       if (f.valid()) f.wait();
@@ -143,7 +143,8 @@ void prepare_frame(const cv::Mat& bgra, bool transparent, const cv::Mat& previou
     cv::transform(diff, changed, cv::Matx14f(1, 1, 1, 0));
     changed = changed.reshape(1) > 0;
     job.box = cv::boundingRect(changed);
-    if (job.box.area() == 0) job.box = cv::Rect(0, 0, 1, 1);  // nothing changed: one transparent pixel
+    if (job.box.area() == 0)
+      job.box = cv::Rect(0, 0, 1, 1);  // nothing changed: one transparent pixel
     job.unchanged = changed(job.box) == 0;
   }
   const int w = job.box.width, h = job.box.height;
@@ -242,8 +243,9 @@ void GifWriter::start() {
   if (options_.palette == GifPalette::global) {
     State& s = *state_;
     CHARANIM_ASSERT(s.histogram[0] != nullptr && s.histogram[1] != nullptr);
-    std::future<bool> second = std::async(std::launch::async, quantize, s.histogram[1],
-                                          s.slot_attr[1], options_.dithering, std::ref(s.global[1]));
+    std::future<bool> second =
+        std::async(std::launch::async, quantize, s.histogram[1], s.slot_attr[1], options_.dithering,
+                   std::ref(s.global[1]));
     const bool first = quantize(s.histogram[0], s.slot_attr[0], options_.dithering, s.global[0]);
     if (!second.get() || !first) fail(file_, "libimagequant could not build the palette");
     const liq_palette* palette = liq_get_palette(state_->global[0]);

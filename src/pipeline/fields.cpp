@@ -105,10 +105,11 @@ DisplacementFields make_fields(const Preparation& prep, const AnimateOptions& op
       const Eigen::MatrixX2d moved_ab = targets ? anchors.displacement() : ab.at_samples;
       const Eigen::MatrixX2d moved_ba =
           targets ? Eigen::MatrixX2d(-anchors.displacement()) : ba.at_samples;
-      std::future<cv::Mat> backward =
-          std::async(std::launch::async, loess_detail_field, std::cref(fields.d_ba),
-                     std::cref(anchors.to), std::cref(moved_ba), part_ba, std::cref(options.loess), &sb);
-      fields.d_ab = loess_detail_field(fields.d_ab, anchors.from, moved_ab, part_ab, options.loess, &sa);
+      std::future<cv::Mat> backward = std::async(
+          std::launch::async, loess_detail_field, std::cref(fields.d_ba), std::cref(anchors.to),
+          std::cref(moved_ba), part_ba, std::cref(options.loess), &sb);
+      fields.d_ab =
+          loess_detail_field(fields.d_ab, anchors.from, moved_ab, part_ab, options.loess, &sa);
       stage.step(1);
       fields.d_ba = backward.get();
       report.detail_ab = detail_report(sa);
@@ -117,9 +118,9 @@ DisplacementFields make_fields(const Preparation& prep, const AnimateOptions& op
     // Fold prevention at the source: bound the gradient where a field would fold inside the
     // character (locally; globally only as the last resort).
     const cv::Mat inside_b = poses.b.alpha > 0;
-    std::future<FoldRepair> folds_ba = std::async(std::launch::async, repair_folds,
-                                                  std::ref(fields.d_ba), std::cref(inside_b),
-                                                  std::cref(options.folds));
+    std::future<FoldRepair> folds_ba =
+        std::async(std::launch::async, repair_folds, std::ref(fields.d_ba), std::cref(inside_b),
+                   std::cref(options.folds));
     report.folds_ab = fold_report(repair_folds(fields.d_ab, poses.a.alpha > 0, options.folds));
     report.folds_ba = fold_report(folds_ba.get());
     stage.step(2);
