@@ -72,9 +72,10 @@ struct ModelCache {
   std::map<std::string, std::shared_future<FaceModelHandle>> models;
 };
 
+// Never destroyed: a preload still reading when the process exits must not find it gone.
 ModelCache& model_cache() {
-  static ModelCache cache;
-  return cache;
+  static ModelCache* cache = new ModelCache;
+  return *cache;
 }
 
 GreyImage to_dlib(const cv::Mat& grey) {
@@ -216,7 +217,19 @@ FaceModelHandle load_face_model(const std::string& path) {
 }
 
 std::shared_future<FaceModelHandle> preload_face_model(const std::string& path) {
-  return std::async(std::launch::async, load_face_model, path).share();
+  // A detached thread, not std::async: the future of std::async waits for the read when it is
+  // destroyed, and a job that ends early (an input that cannot be read) would wait for a model
+  // it never uses (~0.5 s on an idle machine, seconds on a busy one).
+  auto promise = std::make_shared<std::promise<FaceModelHandle>>();
+  std::shared_future<FaceModelHandle> model = promise->get_future().share();
+  std::thread([promise, path] {
+    try {
+      promise->set_value(load_face_model(path));
+    } catch (...) {
+      promise->set_exception(std::current_exception());
+    }
+  }).detach();
+  return model;
 }
 
 std::vector<Face> detect_faces(const cv::Mat& bgr, const FaceOptions& options) {

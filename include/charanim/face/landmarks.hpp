@@ -65,7 +65,8 @@ using FaceModelHandle = std::shared_ptr<const FaceModel>;
 FaceModelHandle load_face_model(const std::string& path);
 
 // Starts load_face_model(path) on a thread of its own; get() returns the model or rethrows its
-// Error. Destroying the last copy of the future waits for the read to end.
+// Error. Destroying the future does not wait for the read: a job that ends early does not
+// wait for a model it never uses (the read goes on and fills the process's cache).
 std::shared_future<FaceModelHandle> preload_face_model(const std::string& path);
 
 // The faces of `bgr` (CV_8UC3) scoring at least options.min_score, best score first (equal
