@@ -101,6 +101,12 @@ class Studio : public ::testing::Test {
     return c;
   }
 
+  // The status of GET `path`, or −1 when no answer came.
+  int status_of(const std::string& path) const {
+    auto r = client().Get(path);
+    return r ? r->status : -1;
+  }
+
   // Stops the studio with SIGINT and expects a clean exit with no temporary folder left.
   void stop_cleanly() {
     server_->send_signal(SIGINT);
@@ -216,9 +222,7 @@ TEST_F(Studio, BadInputsGiveA4xxJsonErrorEach) {
     EXPECT_EQ(r->status, 400) << r->body;
     EXPECT_TRUE(is_json_error(r)) << r->body;
   }
-  auto health = client().Get("/api/health");
-  ASSERT_TRUE(health);
-  EXPECT_EQ(health->status, 200);
+  EXPECT_EQ(status_of("/api/health"), 200);
   stop_cleanly();
 }
 
@@ -253,9 +257,7 @@ TEST_F(Studio, TwentyConcurrentUploadsAreEachAnswered200Or503) {
   }
   EXPECT_EQ(ok + busy, kClients);
   EXPECT_GE(ok, 1);
-  auto health = client().Get("/api/health");
-  ASSERT_TRUE(health);
-  EXPECT_EQ(health->status, 200);
+  EXPECT_EQ(status_of("/api/health"), 200);
   stop_cleanly();
 }
 
@@ -306,9 +308,7 @@ TEST_F(Studio, JobsReportStagesAndGiveTheResult) {
   ASSERT_TRUE(result);
   EXPECT_EQ(result->status, 200);
   EXPECT_EQ(result->body.rfind("GIF89a", 0), 0u);
-  auto gone = client().Get("/api/jobs/0123456789abcdef");
-  ASSERT_TRUE(gone);
-  EXPECT_EQ(gone->status, 404);
+  EXPECT_EQ(status_of("/api/jobs/0123456789abcdef"), 404);
   stop_cleanly();
 }
 
