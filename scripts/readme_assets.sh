@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerates the pictures README.md shows and the command-line reference docs/cli.md from the
-# built tool: the frame strips of the bundled example and of the Mona Lisa, the extraction
-# overlays and the inspect pictures of both (docs/images/), and docs/cli.md from `charanim --help`
+# built tool: the frame strips of the bundled example and of a portrait photo, the extraction
+# overlays and the Mona Lisa's inspect pictures (docs/images/), and docs/cli.md from `charanim --help`
 # and each subcommand's --help.
 # Usage: scripts/readme_assets.sh              pictures and docs/cli.md (after scripts/setup.sh)
 #        scripts/readme_assets.sh --help-only  docs/cli.md alone (the pictures are left as they are)
@@ -93,10 +93,6 @@ for pair in "painting_mona-lisa.jpg:extract_overlay_monalisa.png" "skimage_chels
 done
 
 # What the correspondence stage sees (charanim inspect): matched feature blocks and the anchors.
-mkdir -p "$tmp/inspect"
-"$charanim" inspect build/example/cartoon.png -o "$tmp/inspect" -q
-convert "$tmp/inspect/4-matches.png" -resize 50% docs/images/example_matches.png
-convert "$tmp/inspect/5-anchors.png" -resize 60% docs/images/example_anchors.png
 if [ -f "$mona" ]; then
   mkdir -p "$tmp/inspect-mona"
   "$charanim" inspect "$mona" -o "$tmp/inspect-mona" -q
