@@ -101,6 +101,19 @@ class Studio : public ::testing::Test {
     return c;
   }
 
+  // Posts a job long enough to be stopped while it runs (5000 frames); its id, empty (with a
+  // failure recorded) when the studio did not take it.
+  std::string start_long_job() const {
+    auto r = client().Post("/api/jobs",
+                           upload(small_picture(), "c.png", R"({"schedule": {"frames": 5000}})"));
+    if (!r || r->status != 202) {
+      ADD_FAILURE() << "POST /api/jobs: "
+                    << (r ? std::to_string(r->status) + " " + r->body : "no answer");
+      return {};
+    }
+    return json::parse(r->body)["id"];
+  }
+
   // The status of GET `path`, or −1 when no answer came.
   int status_of(const std::string& path) const {
     auto r = client().Get(path);
@@ -314,11 +327,8 @@ TEST_F(Studio, JobsReportStagesAndGiveTheResult) {
 
 TEST_F(Studio, CancelledJobEnds) {
   start();
-  auto r = client().Post("/api/jobs",
-                         upload(small_picture(), "c.png", R"({"schedule": {"frames": 5000}})"));
-  ASSERT_TRUE(r);
-  ASSERT_EQ(r->status, 202) << r->body;
-  const std::string id = json::parse(r->body)["id"];
+  const std::string id = start_long_job();
+  ASSERT_FALSE(id.empty());
   auto d = client().Delete("/api/jobs/" + id);
   ASSERT_TRUE(d);
   EXPECT_EQ(d->status, 200);
@@ -330,11 +340,8 @@ TEST_F(Studio, CancelledJobEnds) {
 
 TEST_F(Studio, SigintDuringAJobExitsZeroAndRemovesItsFolder) {
   start();
-  auto r = client().Post("/api/jobs",
-                         upload(small_picture(), "c.png", R"({"schedule": {"frames": 5000}})"));
-  ASSERT_TRUE(r);
-  ASSERT_EQ(r->status, 202) << r->body;
-  const std::string id = json::parse(r->body)["id"];
+  const std::string id = start_long_job();
+  ASSERT_FALSE(id.empty());
   std::string stage;
   for (int i = 0; i < 2000 && stage != "render"; ++i) {
     auto s = client().Get("/api/jobs/" + id);

@@ -230,6 +230,49 @@ std::string encode_png_grey_alpha(const cv::Mat& grey, const cv::Mat& alpha) {
   return write_png_rows(grey.cols, grey.rows, PNG_COLOR_TYPE_GRAY_ALPHA, rows);
 }
 
+namespace {
+
+// JPEG at quality 95 through libjpeg from rows `stride` bytes apart: `components` samples a pixel
+// in `space`; `full_chroma` keeps every chroma sample (4:4:4) instead of libjpeg's default.
+std::string libjpeg_encode(const unsigned char* pixels, std::size_t stride, cv::Size size,
+                           int components, J_COLOR_SPACE space, bool full_chroma) {
+  jpeg_compress_struct cinfo{};
+  JpegFail fail{};
+  unsigned char* buffer = nullptr;
+  unsigned long bytes = 0;
+  cinfo.err = jpeg_std_error(&fail.manager);
+  fail.manager.error_exit = jpeg_fail;
+  if (setjmp(fail.jump)) {
+    jpeg_destroy_compress(&cinfo);
+    std::free(buffer);
+    throw std::runtime_error("JPEG encoding failed");
+  }
+  jpeg_create_compress(&cinfo);
+  jpeg_mem_dest(&cinfo, &buffer, &bytes);
+  cinfo.image_width = static_cast<JDIMENSION>(size.width);
+  cinfo.image_height = static_cast<JDIMENSION>(size.height);
+  cinfo.input_components = components;
+  cinfo.in_color_space = space;
+  jpeg_set_defaults(&cinfo);
+  jpeg_set_quality(&cinfo, 95, TRUE);
+  if (full_chroma) {
+    for (int i = 0; i < components; ++i)
+      cinfo.comp_info[i].h_samp_factor = cinfo.comp_info[i].v_samp_factor = 1;
+  }
+  jpeg_start_compress(&cinfo, TRUE);
+  while (cinfo.next_scanline < cinfo.image_height) {
+    JSAMPROW row = const_cast<JSAMPROW>(pixels + cinfo.next_scanline * stride);
+    jpeg_write_scanlines(&cinfo, &row, 1);
+  }
+  jpeg_finish_compress(&cinfo);
+  jpeg_destroy_compress(&cinfo);
+  std::string out(reinterpret_cast<const char*>(buffer), bytes);
+  std::free(buffer);
+  return out;
+}
+
+}  // namespace
+
 std::string encode_jpeg_cmyk(const cv::Mat& bgr) {
   // Adobe CMYK JPEGs store inverted ink values: k' = max(r, g, b), c' = r·255/k' (and so on),
   // which decoders turn back into r = k' − (255 − c')·k'/256 ≈ c'·k'/255.
@@ -245,35 +288,14 @@ std::string encode_jpeg_cmyk(const cv::Mat& bgr) {
       q[3] = static_cast<std::uint8_t>(k);
     }
   }
-  jpeg_compress_struct cinfo{};
-  JpegFail fail{};
-  unsigned char* buffer = nullptr;
-  unsigned long size = 0;
-  cinfo.err = jpeg_std_error(&fail.manager);
-  fail.manager.error_exit = jpeg_fail;
-  if (setjmp(fail.jump)) {
-    jpeg_destroy_compress(&cinfo);
-    std::free(buffer);
-    throw std::runtime_error("CMYK JPEG encoding failed");
-  }
-  jpeg_create_compress(&cinfo);
-  jpeg_mem_dest(&cinfo, &buffer, &size);
-  cinfo.image_width = static_cast<JDIMENSION>(bgr.cols);
-  cinfo.image_height = static_cast<JDIMENSION>(bgr.rows);
-  cinfo.input_components = 4;
-  cinfo.in_color_space = JCS_CMYK;
-  jpeg_set_defaults(&cinfo);  // CMYK in → CMYK in the file, with an Adobe marker
-  jpeg_set_quality(&cinfo, 95, TRUE);
-  jpeg_start_compress(&cinfo, TRUE);
-  while (cinfo.next_scanline < cinfo.image_height) {
-    JSAMPROW row = &cmyk[static_cast<std::size_t>(cinfo.next_scanline) * bgr.cols * 4];
-    jpeg_write_scanlines(&cinfo, &row, 1);
-  }
-  jpeg_finish_compress(&cinfo);
-  jpeg_destroy_compress(&cinfo);
-  std::string out(reinterpret_cast<const char*>(buffer), size);
-  std::free(buffer);
-  return out;
+  return libjpeg_encode(cmyk.data(), static_cast<std::size_t>(bgr.cols) * 4, bgr.size(), 4,
+                        JCS_CMYK,
+                        false);  // CMYK in → CMYK in the file, with an Adobe marker
+}
+
+std::string encode_jpeg_444(const cv::Mat& bgr) {
+  CV_Assert(bgr.type() == CV_8UC3);
+  return libjpeg_encode(bgr.data, bgr.step, bgr.size(), 3, JCS_EXT_BGR, true);
 }
 
 std::string encode_heif(const cv::Mat& image, bool avif, int orientation, int quality, int primaries) {

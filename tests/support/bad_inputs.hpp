@@ -55,6 +55,7 @@ std::string encode_jpeg(const cv::Mat& image, int quality = 90);
 std::string encode_png_palette(const cv::Mat& bgr);           // 8-bit palette (6×6×6 cube)
 std::string encode_png_grey_alpha(const cv::Mat& grey, const cv::Mat& alpha);
 std::string encode_jpeg_cmyk(const cv::Mat& bgr);             // Adobe (inverted) CMYK
+std::string encode_jpeg_444(const cv::Mat& bgr);              // quality 95, no chroma subsampling
 std::string encode_gif(const std::vector<cv::Mat>& bgr_frames);  // animated, 6×6×6 palette
 // HEIC (HEVC) or AVIF (AV1) through libheif, from BGR or BGRA (alpha kept), with irot / imir boxes
 // for an EXIF-style `orientation` (1–8): the stored pixels are `image`, shown turned. With

@@ -76,34 +76,7 @@ cv::Mat stored_for(const cv::Mat& upright, int orientation) {
   return out;
 }
 
-// JPEG at quality 95 with no chroma subsampling (4:4:4), through libjpeg.
-std::string encode_jpeg_444(const cv::Mat& bgr) {
-  jpeg_compress_struct cinfo{};
-  jpeg_error_mgr errors{};
-  cinfo.err = jpeg_std_error(&errors);
-  unsigned char* buffer = nullptr;
-  unsigned long size = 0;
-  jpeg_create_compress(&cinfo);
-  jpeg_mem_dest(&cinfo, &buffer, &size);
-  cinfo.image_width = static_cast<JDIMENSION>(bgr.cols);
-  cinfo.image_height = static_cast<JDIMENSION>(bgr.rows);
-  cinfo.input_components = 3;
-  cinfo.in_color_space = JCS_EXT_BGR;
-  jpeg_set_defaults(&cinfo);
-  jpeg_set_quality(&cinfo, 95, TRUE);
-  for (int i = 0; i < 3; ++i)
-    cinfo.comp_info[i].h_samp_factor = cinfo.comp_info[i].v_samp_factor = 1;
-  jpeg_start_compress(&cinfo, TRUE);
-  while (cinfo.next_scanline < cinfo.image_height) {
-    JSAMPROW row = const_cast<JSAMPROW>(bgr.ptr(static_cast<int>(cinfo.next_scanline)));
-    jpeg_write_scanlines(&cinfo, &row, 1);
-  }
-  jpeg_finish_compress(&cinfo);
-  jpeg_destroy_compress(&cinfo);
-  std::string out(reinterpret_cast<const char*>(buffer), size);
-  std::free(buffer);
-  return out;
-}
+using test::encode_jpeg_444;
 
 // A small portrait (144×160) whose every 8×8 JPEG block is one colour: a
 // block holds only its DC coefficient then, which no turn of the block changes, so that JPEGs of
